@@ -1,0 +1,1 @@
+"""Small shared types, geometry and the category list used by every other package."""
