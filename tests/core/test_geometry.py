@@ -62,7 +62,7 @@ def test_map_frame_is_forward_left() -> None:
 
 
 def test_intrinsics_and_back_projection() -> None:
-    """A 79 deg HFOV at 640 px gives fx = 320 / tan(39.5 deg); the centre ray is the optical axis."""
+    """A 79 deg HFOV at 640 px gives fx = 320 / tan(39.5 deg)."""
     cam = CameraIntrinsics.from_hfov_deg(640, 480, 79.0)
     assert cam.fx_px == pytest.approx(320 / math.tan(math.radians(39.5)))
     depth = np.full((480, 640), 2.0, dtype=np.float32)

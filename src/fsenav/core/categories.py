@@ -63,7 +63,7 @@ class UnknownCategoryError(ValueError):
 
 
 def canonical_category(name: str) -> str:
-    """Return fsenav's name for ``name``, accepting Habitat/HM3D aliases (``sofa``, ``tv_monitor``)."""
+    """Return fsenav's name for ``name``; Habitat/HM3D aliases (``sofa``, ``tv_monitor``) work."""
     key = name.strip().lower()
     key = HABITAT_ALIASES.get(key, key).replace(" ", "_")
     if key not in CATEGORIES:

@@ -96,7 +96,7 @@ def episodic_to_world(
 
 @dataclass(frozen=True)
 class Pose2D:
-    """A planar pose in the map frame: ``x_m`` forward, ``y_m`` left, ``yaw_rad`` counter-clockwise."""
+    """A planar pose in the map frame: ``x_m`` forward, ``y_m`` left, ``yaw_rad`` CCW."""
 
     x_m: float
     y_m: float

@@ -30,7 +30,7 @@ def _mesh_from_quads(
     look: Appearance,
     instance_id: int,
 ) -> SceneMesh:
-    """Build a mesh from (Q, 4, 3) quads (corners counter-clockwise from outside) and (Q, 3) normals."""
+    """Build a mesh from (Q, 4, 3) quads (corners CCW seen from outside) and (Q, 3) normals."""
     q = len(quads)
     positions = quads.reshape(-1, 3).astype(np.float32)
     vert_normals = np.repeat(normals.astype(np.float32), 4, axis=0)
