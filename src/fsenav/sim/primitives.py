@@ -130,10 +130,10 @@ def cylinder(
         centre = np.array([[cx, y, cz]], np.float32)
         rim = np.stack([xs[:-1], np.full(segments, y), zs[:-1]], axis=1).astype(np.float32)
         positions = np.concatenate([centre, rim])
-        i = np.arange(segments, dtype=np.int32)
-        j = (i + 1) % segments
+        rim_i = np.arange(segments, dtype=np.int32)
+        rim_j = (rim_i + 1) % segments
         # Top cap seen from above (+y) is counter-clockwise when angle decreases in x-z.
-        faces = np.stack([np.zeros(segments, np.int32), j + 1, i + 1], axis=1)
+        faces = np.stack([np.zeros(segments, np.int32), rim_j + 1, rim_i + 1], axis=1)
         if up < 0:
             faces = faces[:, [0, 2, 1]]
         n = len(positions)
