@@ -1,0 +1,32 @@
+"""Grid metres <-> cells conversions."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from fsenav.core.grid import GridSpec, yaw_to_ij_direction
+
+
+def test_centred_grid_puts_point_in_centre_cell() -> None:
+    """A 480-cell, 5 cm grid centred on (1, 2) m has (1, 2) in cell (240, 240)."""
+    grid = GridSpec.centred_on(1.0, 2.0, 480, 0.05)
+    assert grid.xy_to_ij(1.0, 2.0) == (240, 240)
+    assert grid.size_m == pytest.approx(24.0)
+
+
+def test_columns_follow_x_rows_follow_y() -> None:
+    """Moving 1 m forward (+x) adds 20 columns; 1 m left (+y) adds 20 rows."""
+    grid = GridSpec(100, 0.05)
+    assert grid.xy_to_ij(1.01, 0.01) == (0, 20)
+    assert grid.xy_to_ij(0.01, 1.01) == (20, 0)
+    assert yaw_to_ij_direction(np.pi / 2) == pytest.approx((1.0, 0.0))
+
+
+@given(st.integers(0, 99), st.integers(0, 99))
+def test_cell_centre_round_trip(i: int, j: int) -> None:
+    """The centre of a cell maps back to the same cell, scalar and vectorised."""
+    grid = GridSpec(100, 0.05, -2.5, 3.0)
+    x, y = grid.ij_to_xy(i, j)
+    assert grid.xy_to_ij(x, y) == (i, j)
+    assert grid.xy_array_to_ij(np.array([[x, y]])).tolist() == [[i, j]]
