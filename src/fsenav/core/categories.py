@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from typing import Final
 
+from fsenav.core.errors import FsenavError
+
 GOAL_CATEGORIES: Final[tuple[str, ...]] = (
     "chair",
     "couch",
@@ -58,7 +60,7 @@ HABITAT_ALIASES: Final[dict[str, str]] = {
 """Names that Gibson/HM3D episode files use for fsenav categories."""
 
 
-class UnknownCategoryError(ValueError):
+class UnknownCategoryError(FsenavError, ValueError):
     """A category name that is neither an fsenav category nor a known Habitat alias."""
 
 
