@@ -1,0 +1,1 @@
+"""Small file-writing helpers shared by every module that writes results."""
