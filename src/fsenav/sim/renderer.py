@@ -1,0 +1,532 @@
+"""Headless OpenGL rendering of a :class:`~fsenav.sim.scene.Scene`: RGB, depth, instance ids.
+
+The only module of fsenav that imports :mod:`moderngl`. A :class:`Renderer` owns one
+standalone EGL context (Mesa's llvmpipe on a CPU, the GPU driver where there is one) and one
+framebuffer with three colour attachments, drawn in a single pass:
+
+* ``RGBA8`` colour: procedural pattern (:class:`~fsenav.sim.scene.Pattern`) times Lambert
+  shading from the scene's :class:`~fsenav.sim.scene.Lighting`, gamma-encoded (gamma 2);
+* ``R32F`` depth along the optical axis in metres (z-depth, as Habitat's depth sensor), 0 where
+  nothing was hit;
+* ``R32I`` instance id (:attr:`~fsenav.sim.scene.SceneMesh.instance_ids`), 0 for structure
+  and for nothing.
+
+Camera: a pinhole (:class:`~fsenav.core.geometry.CameraIntrinsics`) at
+``camera_height_m`` above the agent's base, heading about ``+y`` in Habitat's world frame
+(``x`` right, ``y`` up, ``z`` backwards; heading 0 looks along ``-z``, positive headings turn
+left), no pitch or roll. Images come out with row 0 at the top and column 0 at the left: the
+projection flips ``y`` so OpenGL's bottom-up read-back needs no copy.
+
+Speed notes: llvmpipe uses one rasteriser thread per CPU core by default; the ``LP_NUM_THREADS``
+environment variable (set before the first context is made) changes that. This module never
+sets it. Create renderers inside worker processes, never before a ``fork``.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from dataclasses import dataclass, replace
+from importlib import resources
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fsenav.core.errors import FsenavError
+from fsenav.core.geometry import CameraIntrinsics, forward_xz
+from fsenav.sim.primitives import Appearance, box, cylinder
+from fsenav.sim.scene import Lighting, Pattern, Room, Scene, SceneMesh
+
+SYSTEM_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
+"""Debian packages that provide headless EGL + OpenGL (Mesa)."""
+
+
+class RendererUnavailableError(FsenavError):
+    """No headless OpenGL 3.3 context could be created (EGL or Mesa missing)."""
+
+
+@dataclass(frozen=True)
+class RendererConfig:
+    """Image size and camera of a :class:`Renderer` (Habitat ObjectNav defaults)."""
+
+    width_px: int = 640
+    """Image width in pixels."""
+    height_px: int = 480
+    """Image height in pixels."""
+    hfov_deg: float = 79.0
+    """Horizontal field of view in degrees (the vertical one follows from the aspect ratio)."""
+    camera_height_m: float = 0.88
+    """Height of the optical centre above the agent's base (the floor), metres."""
+    near_m: float = 0.05
+    """Near clipping distance along the optical axis, metres; closer surfaces are not drawn."""
+    far_m: float = 50.0
+    """Far clipping distance along the optical axis, metres; farther surfaces read as depth 0."""
+    cull_back_faces: bool = True
+    """Skip triangles seen from behind (meshes are counter-clockwise seen from outside)."""
+
+    def __post_init__(self) -> None:
+        if self.width_px < 1 or self.height_px < 1:
+            raise ValueError(f"image size must be positive, got {self.width_px}x{self.height_px}")
+        if not 0.0 < self.hfov_deg < 180.0:
+            raise ValueError(f"hfov_deg must lie in (0, 180), got {self.hfov_deg}")
+        if not 0.0 < self.near_m < self.far_m:
+            raise ValueError(f"need 0 < near_m < far_m, got {self.near_m}, {self.far_m}")
+
+    @property
+    def intrinsics(self) -> CameraIntrinsics:
+        """The pinhole camera these settings describe."""
+        return CameraIntrinsics.from_hfov_deg(self.width_px, self.height_px, self.hfov_deg)
+
+
+@dataclass
+class RenderedFrame:
+    """One rendered view; row 0 is the top of the image, column 0 its left.
+
+    Attributes:
+        rgb: (H, W, 3) uint8 colour, gamma-encoded.
+        depth_m: (H, W) float32 distance along the optical axis, metres; 0.0 where nothing was
+            hit (or beyond ``far_m``). Not clipped or normalised (the env does that).
+        instance_id: (H, W) int32 :attr:`~fsenav.sim.scene.SceneMesh.instance_ids` of the
+            visible surface; 0 for structure and for nothing.
+    """
+
+    rgb: NDArray[np.uint8]
+    depth_m: NDArray[np.float32]
+    instance_id: NDArray[np.int32]
+
+
+# --------------------------------------------------------------------------------------------
+# Camera matrices (pure numpy; row-major, column vectors)
+
+
+def camera_axes(heading_rad: float) -> tuple[NDArray[np.float64], ...]:
+    """World-frame unit vectors ``(right, up, forward)`` of a level camera with this heading."""
+    fx, fz = forward_xz(heading_rad)
+    forward = np.array([fx, 0.0, fz])
+    up = np.array([0.0, 1.0, 0.0])
+    right = np.cross(forward, up)
+    return right, up, forward
+
+
+def view_matrix(eye_xyz: NDArray[np.float64], heading_rad: float) -> NDArray[np.float64]:
+    """(4, 4) world -> OpenGL camera frame (``x`` right, ``y`` up, looking along ``-z``)."""
+    right, up, forward = camera_axes(heading_rad)
+    back = -forward
+    view = np.eye(4)
+    view[0, :3], view[1, :3], view[2, :3] = right, up, back
+    view[:3, 3] = -view[:3, :3] @ eye_xyz
+    return view
+
+
+def projection_matrix(config: RendererConfig) -> NDArray[np.float64]:
+    """(4, 4) OpenGL camera frame -> clip space, with ``y`` flipped so row 0 is the image top."""
+    k = config.intrinsics
+    near, far = config.near_m, config.far_m
+    proj = np.zeros((4, 4))
+    proj[0, 0] = 2.0 * k.fx_px / k.width_px
+    proj[1, 1] = -2.0 * k.fy_px / k.height_px
+    proj[2, 2] = -(far + near) / (far - near)
+    proj[2, 3] = -2.0 * far * near / (far - near)
+    proj[3, 2] = -1.0
+    return proj
+
+
+# --------------------------------------------------------------------------------------------
+# The renderer
+
+_VERTEX_FORMAT = "3f 3f 3f 3f 2f 1i"
+_VERTEX_ATTRIBUTES = ("in_pos", "in_normal", "in_color", "in_color2", "in_pattern", "in_instance")
+
+
+def _shader_source(name: str) -> str:
+    return resources.files("fsenav.sim").joinpath("shaders", name).read_text(encoding="utf-8")
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def _create_context() -> Any:
+    """A standalone EGL OpenGL >= 3.3 context, or :class:`RendererUnavailableError`."""
+    hint = f"install the Debian packages {SYSTEM_PACKAGES} (apt-get install {SYSTEM_PACKAGES})"
+    try:
+        import moderngl
+    except ImportError as exc:  # pragma: no cover - moderngl is a hard dependency
+        raise RendererUnavailableError(
+            f"headless rendering needs the Python package moderngl ({_one_line(exc)}); "
+            "pip install moderngl"
+        ) from None
+    try:
+        ctx = moderngl.create_standalone_context(backend="egl", require=330)
+    except Exception as exc:
+        raise RendererUnavailableError(
+            f"no headless OpenGL 3.3 context via EGL ({_one_line(exc)}); {hint}"
+        ) from None
+    return ctx
+
+
+def _interleave(mesh: SceneMesh) -> NDArray[np.float32]:
+    """(V, 15) float32 vertex records matching :data:`_VERTEX_FORMAT` (the id bit-cast)."""
+    ids = np.ascontiguousarray(mesh.instance_ids, dtype=np.int32).view(np.float32)
+    return np.concatenate(
+        [
+            np.asarray(mesh.positions, np.float32),
+            np.asarray(mesh.normals, np.float32),
+            np.asarray(mesh.colors, np.float32),
+            np.asarray(mesh.colors2, np.float32),
+            np.asarray(mesh.pattern, np.float32),
+            ids[:, None],
+        ],
+        axis=1,
+    )
+
+
+def _fill_direction(key_to_light: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit vector towards a fill light opposite the key light in azimuth, from higher up."""
+    fill = np.array([-key_to_light[0], 1.0, -key_to_light[2]])
+    return fill / np.linalg.norm(fill)
+
+
+class Renderer:
+    """Draws one :class:`~fsenav.sim.scene.Scene` at a time from an agent's camera.
+
+    Example::
+
+        with Renderer(RendererConfig(width_px=160, height_px=120)) as renderer:
+            renderer.load_scene(scene)
+            frame = renderer.render((1.0, 0.0, 2.0), heading_rad=0.0)
+
+    Args:
+        config: image size and camera.
+
+    Raises:
+        RendererUnavailableError: no headless EGL/OpenGL 3.3 context can be created.
+    """
+
+    def __init__(self, config: RendererConfig = RendererConfig()) -> None:
+        self._ctx = _create_context()
+        self._config = config
+        self._program = self._ctx.program(
+            vertex_shader=_shader_source("scene.vert.glsl"),
+            fragment_shader=_shader_source("scene.frag.glsl"),
+        )
+        self._vbo: Any = None
+        self._ibo: Any = None
+        self._vao: Any = None
+        self._fbo: Any = None
+        self._attachments: list[Any] = []
+        self._scene: Scene | None = None
+        self._closed = False
+        self._set_lighting(Lighting(), wall_height_m=2.7)
+        self.set_resolution(config.width_px, config.height_px)
+
+    # -- configuration ------------------------------------------------------------------------
+
+    @property
+    def config(self) -> RendererConfig:
+        """The current image size and camera."""
+        return self._config
+
+    @property
+    def gl_renderer(self) -> str:
+        """The OpenGL implementation's name, e.g. ``llvmpipe (LLVM 15.0.6, 256 bits)``."""
+        return str(self._ctx.info["GL_RENDERER"])
+
+    def set_resolution(self, width_px: int, height_px: int) -> None:
+        """Change the image size (the field of view stays); reallocates the framebuffer."""
+        self._config = replace(self._config, width_px=width_px, height_px=height_px)
+        self._release_framebuffer()
+        size = (width_px, height_px)
+        self._attachments = [
+            self._ctx.renderbuffer(size, components=4, dtype="f1"),
+            self._ctx.renderbuffer(size, components=1, dtype="f4"),
+            self._ctx.renderbuffer(size, components=1, dtype="i4"),
+        ]
+        depth_buffer = self._ctx.depth_renderbuffer(size)
+        self._fbo = self._ctx.framebuffer(
+            color_attachments=self._attachments, depth_attachment=depth_buffer
+        )
+        self._attachments.append(depth_buffer)
+        self._proj = projection_matrix(self._config)
+
+    # -- scene ----------------------------------------------------------------------------------
+
+    def load_scene(self, scene: Scene) -> None:
+        """Upload ``scene``'s mesh and lighting, replacing any previous scene."""
+        self._release_scene()
+        mesh = scene.mesh
+        self._scene = scene
+        self._set_lighting(scene.lighting, scene.wall_height_m)
+        if mesh.num_triangles == 0:
+            return
+        self._vbo = self._ctx.buffer(_interleave(mesh).tobytes())
+        self._ibo = self._ctx.buffer(np.ascontiguousarray(mesh.faces, dtype=np.int32).tobytes())
+        self._vao = self._ctx.vertex_array(
+            self._program,
+            [(self._vbo, _VERTEX_FORMAT, *_VERTEX_ATTRIBUTES)],
+            index_buffer=self._ibo,
+            index_element_size=4,
+        )
+
+    def _set_lighting(self, lighting: Lighting, wall_height_m: float) -> None:
+        to_light = -np.asarray(lighting.direction, np.float64)
+        norm = float(np.linalg.norm(to_light))
+        to_light = to_light / norm if norm > 0 else np.array([0.0, 1.0, 0.0])
+        key = np.asarray(lighting.color, np.float64) * lighting.intensity
+        self._set_uniform("u_key_dir", to_light)
+        self._set_uniform("u_key_color", key)
+        self._set_uniform("u_fill_dir", _fill_direction(to_light))
+        self._set_uniform("u_fill_color", 0.3 * key)
+        self._set_uniform("u_ambient", float(lighting.ambient))
+        self._set_uniform("u_ceiling_m", float(max(wall_height_m, 0.1)))
+
+    def _set_uniform(self, name: str, value: float | NDArray[np.float64]) -> None:
+        if name not in self._program:
+            return  # optimised away by the shader compiler
+        if isinstance(value, float):
+            self._program[name].value = value
+        else:
+            self._program[name].write(np.asarray(value, np.float32).tobytes())
+
+    # -- drawing --------------------------------------------------------------------------------
+
+    def render(
+        self, position_xyz: tuple[float, float, float] | NDArray[np.floating], heading_rad: float
+    ) -> RenderedFrame:
+        """Render the loaded scene from an agent's camera.
+
+        Args:
+            position_xyz: the agent's base (on the floor), world metres; the camera sits
+                ``camera_height_m`` above it.
+            heading_rad: rotation about ``+y``; 0 looks along ``-z``, positive turns left.
+
+        Returns:
+            A new :class:`RenderedFrame` (arrays owned by the caller).
+        """
+        if self._closed:
+            raise RuntimeError("Renderer.render called after close()")
+        cfg = self._config
+        eye = np.asarray(position_xyz, np.float64).reshape(3) + (0.0, cfg.camera_height_m, 0.0)
+        view_proj = self._proj @ view_matrix(eye, heading_rad)
+        self._fbo.use()
+        self._fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        if self._vao is not None:
+            self._program["u_view_proj"].write(view_proj.T.astype(np.float32).tobytes())
+            self._set_uniform("u_eye", eye)
+            self._set_uniform("u_forward", camera_axes(heading_rad)[2])
+            self._ctx.enable_only(self._ctx.DEPTH_TEST | self._cull_flag())
+            self._ctx.front_face = "cw"  # the y flip in the projection mirrors the winding
+            self._vao.render()
+        return self._read_back()
+
+    def _cull_flag(self) -> int:
+        return int(self._ctx.CULL_FACE) if self._config.cull_back_faces else 0
+
+    def _read_back(self) -> RenderedFrame:
+        h, w = self._config.height_px, self._config.width_px
+        rgba = np.empty((h, w, 4), np.uint8)
+        depth = np.empty((h, w), np.float32)
+        ids = np.empty((h, w), np.int32)
+        self._fbo.read_into(rgba, components=4, attachment=0, dtype="f1")
+        self._fbo.read_into(depth, components=1, attachment=1, dtype="f4")
+        self._fbo.read_into(ids, components=1, attachment=2, dtype="i4")
+        return RenderedFrame(rgb=np.ascontiguousarray(rgba[:, :, :3]), depth_m=depth, instance_id=ids)
+
+    # -- lifetime -------------------------------------------------------------------------------
+
+    def _release_scene(self) -> None:
+        for obj in (self._vao, self._ibo, self._vbo):
+            if obj is not None:
+                obj.release()
+        self._vao = self._ibo = self._vbo = None
+        self._scene = None
+
+    def _release_framebuffer(self) -> None:
+        if self._fbo is not None:
+            self._fbo.release()
+        for rb in self._attachments:
+            rb.release()
+        self._fbo, self._attachments = None, []
+
+    def close(self) -> None:
+        """Free the GPU objects and the context; the renderer cannot be used afterwards."""
+        if self._closed:
+            return
+        self._release_scene()
+        self._release_framebuffer()
+        self._program.release()
+        self._ctx.release()
+        self._closed = True
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Benchmark helpers (what ``fsenav bench sim`` calls)
+
+
+def synthetic_benchmark_scene(seed: int = 0, rooms_per_side: int = 3) -> Scene:
+    """A closed grid of furnished rooms of about 25k triangles, for timing the renderer.
+
+    Each 4 m x 4 m room has a floor, a ceiling, four walls with doorways and about 60 boxes
+    and 12 cylinders of furniture-sized clutter with varied patterns; instance ids count up
+    from 1. Use generated houses for the figures you report; this scene only stands in for
+    them where none exist.
+
+    Args:
+        seed: seeds the clutter layout and colours.
+        rooms_per_side: the grid is ``rooms_per_side`` x ``rooms_per_side`` rooms.
+    """
+    rng = np.random.default_rng(seed)
+    size_m, height_m, n = 4.0, 2.7, rooms_per_side
+    parts: list[SceneMesh] = []
+    rooms: list[Room] = []
+    next_id = 1
+    for i in range(n):
+        for j in range(n):
+            x0, z0 = i * size_m, j * size_m
+            rooms.append(Room(len(rooms), "room", (x0 + 0.1, z0 + 0.1), (x0 + 3.9, z0 + 3.9)))
+            parts += _room_shell(x0, z0, size_m, height_m, rng)
+            for _ in range(60):
+                parts.append(_clutter_box(x0, z0, size_m, rng, next_id))
+                next_id += 1
+            for _ in range(12):
+                parts.append(_clutter_cylinder(x0, z0, size_m, rng, next_id))
+                next_id += 1
+    return Scene(
+        scene_id=f"render_bench_{seed}",
+        mesh=SceneMesh.concatenate(parts),
+        rooms=tuple(rooms),
+        wall_height_m=height_m,
+        seed=seed,
+    )
+
+
+def _random_look(rng: np.random.Generator) -> Appearance:
+    c1 = tuple(float(v) for v in rng.uniform(0.1, 0.9, 3))
+    c2 = tuple(float(v) for v in rng.uniform(0.1, 0.9, 3))
+    kind = Pattern(int(rng.integers(0, len(Pattern))))
+    return Appearance(c1, c2, kind, float(rng.uniform(0.05, 0.4)))  # type: ignore[arg-type]
+
+
+def _room_shell(
+    x0: float, z0: float, size_m: float, height_m: float, rng: np.random.Generator
+) -> list[SceneMesh]:
+    """Floor, ceiling and four 0.1 m walls, each wall split around a 1 m doorway."""
+    x1, z1, t = x0 + size_m, z0 + size_m, 0.1
+    floor = Appearance((0.55, 0.4, 0.25), (0.4, 0.28, 0.16), Pattern.PLANKS, 0.15)
+    plaster = _random_look(rng)
+    parts = [
+        box((x0, -t, z0), (x1, 0.0, z1), floor),
+        box((x0, height_m, z0), (x1, height_m + t, z1), Appearance((0.9, 0.9, 0.88))),
+    ]
+    mid_x, mid_z = x0 + 0.5 * size_m, z0 + 0.5 * size_m
+    for a, b in ((x0, mid_x - 0.5), (mid_x + 0.5, x1)):
+        parts.append(box((a, 0.0, z0), (b, height_m, z0 + t), plaster))
+        parts.append(box((a, 0.0, z1 - t), (b, height_m, z1), plaster))
+    for a, b in ((z0, mid_z - 0.5), (mid_z + 0.5, z1)):
+        parts.append(box((x0, 0.0, a), (x0 + t, height_m, b), plaster))
+        parts.append(box((x1 - t, 0.0, a), (x1, height_m, b), plaster))
+    return parts
+
+
+def _clutter_box(
+    x0: float, z0: float, size_m: float, rng: np.random.Generator, instance_id: int
+) -> SceneMesh:
+    lo = rng.uniform(0.3, size_m - 0.8, 2)
+    ext = rng.uniform(0.05, 0.5, 3)
+    y0 = float(rng.uniform(0.0, 1.5))
+    return box(
+        (x0 + lo[0], y0, z0 + lo[1]),
+        (x0 + lo[0] + ext[0], y0 + ext[1], z0 + lo[1] + ext[2]),
+        _random_look(rng),
+        instance_id,
+    )
+
+
+def _clutter_cylinder(
+    x0: float, z0: float, size_m: float, rng: np.random.Generator, instance_id: int
+) -> SceneMesh:
+    cx, cz = rng.uniform(0.5, size_m - 0.5, 2)
+    y0 = float(rng.uniform(0.0, 1.0))
+    return cylinder(
+        (x0 + float(cx), z0 + float(cz)),
+        float(rng.uniform(0.05, 0.25)),
+        y0,
+        y0 + float(rng.uniform(0.1, 0.9)),
+        _random_look(rng),
+        instance_id,
+        segments=int(rng.integers(8, 24)),
+    )
+
+
+def benchmark_poses(scene: Scene, count: int, seed: int = 0) -> list[tuple[NDArray[np.float64], float]]:
+    """``count`` agent poses ``(position_xyz, heading_rad)`` spread over the scene's rooms.
+
+    Positions are uniform inside the rooms' inner rectangles shrunk by 0.3 m (or the mesh's
+    bounds when the scene has no rooms), on the floor ``y = 0``; headings are uniform.
+    """
+    rng = np.random.default_rng(seed)
+    if scene.rooms:
+        boxes = [(r.min_xz, r.max_xz) for r in scene.rooms]
+    else:
+        lo, hi = scene.mesh.bounds()
+        boxes = [((float(lo[0]), float(lo[2])), (float(hi[0]), float(hi[2])))]
+    poses = []
+    for k in range(count):
+        (ax, az), (bx, bz) = boxes[k % len(boxes)]
+        margin_x, margin_z = min(0.3, 0.25 * (bx - ax)), min(0.3, 0.25 * (bz - az))
+        x = rng.uniform(ax + margin_x, bx - margin_x)
+        z = rng.uniform(az + margin_z, bz - margin_z)
+        poses.append((np.array([x, 0.0, z]), float(rng.uniform(-math.pi, math.pi))))
+    return poses
+
+
+def benchmark_render(
+    scene: Scene, config: RendererConfig = RendererConfig(), frames: int = 200
+) -> dict[str, float | int | str]:
+    """Time :meth:`Renderer.render` (draw plus read-back of all three outputs).
+
+    Renders ``frames`` views from :func:`benchmark_poses` after 10 warm-up frames, timing
+    each with :func:`time.perf_counter`.
+
+    Returns:
+        ``fps_median`` (1 / median seconds per frame), ``ms_per_frame_median``,
+        ``ms_per_frame_p90``, ``width_px``, ``height_px``, ``triangles``, ``frames`` and
+        ``gl_renderer``.
+    """
+    poses = benchmark_poses(scene, max(frames, 1))
+    with Renderer(config) as renderer:
+        renderer.load_scene(scene)
+        for position, heading in poses[:10]:
+            renderer.render(position, heading)
+        times = []
+        for position, heading in poses[:frames]:
+            start = time.perf_counter()
+            renderer.render(position, heading)
+            times.append(time.perf_counter() - start)
+        gl_name = renderer.gl_renderer
+    median_s = statistics.median(times)
+    return {
+        "fps_median": 1.0 / median_s,
+        "ms_per_frame_median": 1e3 * median_s,
+        "ms_per_frame_p90": 1e3 * float(np.percentile(times, 90)),
+        "width_px": config.width_px,
+        "height_px": config.height_px,
+        "triangles": scene.mesh.num_triangles,
+        "frames": len(times),
+        "gl_renderer": gl_name,
+    }
