@@ -334,7 +334,9 @@ class Renderer:
         self._fbo.read_into(rgba, components=4, attachment=0, dtype="f1")
         self._fbo.read_into(depth, components=1, attachment=1, dtype="f4")
         self._fbo.read_into(ids, components=1, attachment=2, dtype="i4")
-        return RenderedFrame(rgb=np.ascontiguousarray(rgba[:, :, :3]), depth_m=depth, instance_id=ids)
+        return RenderedFrame(
+            rgb=np.ascontiguousarray(rgba[:, :, :3]), depth_m=depth, instance_id=ids
+        )
 
     # -- lifetime -------------------------------------------------------------------------------
 
@@ -473,7 +475,9 @@ def _clutter_cylinder(
     )
 
 
-def benchmark_poses(scene: Scene, count: int, seed: int = 0) -> list[tuple[NDArray[np.float64], float]]:
+def benchmark_poses(
+    scene: Scene, count: int, seed: int = 0
+) -> list[tuple[NDArray[np.float64], float]]:
     """``count`` agent poses ``(position_xyz, heading_rad)`` spread over the scene's rooms.
 
     Positions are uniform inside the rooms' inner rectangles shrunk by 0.3 m (or the mesh's
