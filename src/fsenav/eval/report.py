@@ -1,0 +1,127 @@
+"""Summaries of evaluated episodes: means with 95% confidence intervals, overall and per category.
+
+Success rate intervals are Wilson score intervals (well-behaved at 0 and 1 with few
+episodes); SPL, SoftSPL and distance-to-goal intervals use the normal approximation of the
+mean, ``mean +- 1.96 * sd / sqrt(n)`` with the sample standard deviation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+Z_95 = 1.959963984540054
+"""Two-sided 95% quantile of the standard normal distribution."""
+
+METRIC_KEYS: tuple[str, ...] = ("success", "spl", "soft_spl", "distance_to_goal")
+"""Per-episode metrics the report summarises, in table order."""
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A mean with its 95% confidence interval."""
+
+    mean: float
+    low: float
+    high: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {"mean": self.mean, "ci95_low": self.low, "ci95_high": self.high}
+
+
+def wilson_interval(successes: float, n: int) -> Interval:
+    """95% Wilson score interval of a proportion ``successes / n``."""
+    if n <= 0:
+        return Interval(math.nan, math.nan, math.nan)
+    p = successes / n
+    denom = 1.0 + Z_95**2 / n
+    centre = (p + Z_95**2 / (2 * n)) / denom
+    half = Z_95 * math.sqrt(p * (1 - p) / n + Z_95**2 / (4 * n * n)) / denom
+    return Interval(p, max(0.0, centre - half), min(1.0, centre + half))
+
+
+def mean_interval(values: Sequence[float]) -> Interval:
+    """Mean and normal-approximation 95% interval (zero width for a single value)."""
+    n = len(values)
+    if n == 0:
+        return Interval(math.nan, math.nan, math.nan)
+    mean = sum(values) / n
+    if n == 1:
+        return Interval(mean, mean, mean)
+    var = sum((v - mean) ** 2 for v in values) / (n - 1)
+    half = Z_95 * math.sqrt(var / n)
+    return Interval(mean, mean - half, mean + half)
+
+
+def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Means of :data:`METRIC_KEYS` (plus their intervals) over episode records.
+
+    Each record needs the keys of :data:`METRIC_KEYS`; ``success`` is 0/1 (or bool). Other
+    numeric keys present in every record (e.g. ``success_at_end``) are averaged too.
+    """
+    n = len(records)
+    summary: dict[str, Any] = {"episodes": n}
+    intervals: dict[str, dict[str, float]] = {}
+    for key in METRIC_KEYS:
+        values = [float(r[key]) for r in records]
+        interval = wilson_interval(sum(values), n) if key == "success" else mean_interval(values)
+        summary[key] = interval.mean
+        intervals[key] = interval.as_dict()
+    extra = _shared_numeric_keys(records) - set(METRIC_KEYS)
+    for key in sorted(extra):
+        summary[key] = sum(float(r[key]) for r in records) / n
+    summary["ci95"] = intervals
+    return summary
+
+
+def _shared_numeric_keys(records: Sequence[Mapping[str, Any]]) -> set[str]:
+    if not records:
+        return set()
+    keys = {
+        k for k, v in records[0].items() if isinstance(v, int | float) and not isinstance(v, bool)
+    }
+    keys |= {k for k, v in records[0].items() if isinstance(v, bool)}
+    for r in records[1:]:
+        keys &= {k for k, v in r.items() if isinstance(v, int | float | bool)}
+    return keys - {"episode_id", "seed"}
+
+
+def summarize_by(records: Sequence[Mapping[str, Any]], key: str) -> dict[str, dict[str, Any]]:
+    """:func:`summarize` per distinct value of ``key`` (e.g. ``object_category``), sorted."""
+    groups: dict[str, list[Mapping[str, Any]]] = {}
+    for r in records:
+        groups.setdefault(str(r[key]), []).append(r)
+    return {name: summarize(groups[name]) for name in sorted(groups)}
+
+
+def _cell(summary: Mapping[str, Any], key: str, digits: int) -> str:
+    ci = summary["ci95"][key]
+    return f"{ci['mean']:.{digits}f} [{ci['ci95_low']:.{digits}f}, {ci['ci95_high']:.{digits}f}]"
+
+
+def markdown_table(
+    rows: Mapping[str, Mapping[str, Any]],
+    first_column: str = "method",
+    extra_columns: Sequence[str] = (),
+) -> str:
+    """A Markdown table of SR, SPL, SoftSPL and DTG (m) with 95% intervals, one row per entry.
+
+    ``extra_columns`` names further means to show without intervals (e.g. a labelled
+    ``success_at_end`` column for the reference code's looser success count).
+    """
+    header = [first_column, "episodes", "SR", "SPL", "SoftSPL", "DTG (m)", *extra_columns]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for name, s in rows.items():
+        cells = [
+            name,
+            str(s["episodes"]),
+            _cell(s, "success", 3),
+            _cell(s, "spl", 3),
+            _cell(s, "soft_spl", 3),
+            _cell(s, "distance_to_goal", 2),
+        ]
+        cells += [f"{s.get(col, math.nan):.3f}" for col in extra_columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,59 @@
+"""Summary statistics and tables of evaluated episodes."""
+
+import math
+
+import pytest
+
+from fsenav.eval.report import (
+    markdown_table,
+    mean_interval,
+    summarize,
+    summarize_by,
+    wilson_interval,
+)
+
+
+def _rec(success: int, spl: float, dtg: float, cat: str = "chair") -> dict[str, object]:
+    return {
+        "success": success,
+        "spl": spl,
+        "soft_spl": spl,
+        "distance_to_goal": dtg,
+        "object_category": cat,
+    }
+
+
+def test_wilson_interval_known_value() -> None:
+    """8 of 10 successes: Wilson 95% interval is [0.490, 0.943] (textbook value)."""
+    ci = wilson_interval(8, 10)
+    assert ci.mean == pytest.approx(0.8)
+    assert ci.low == pytest.approx(0.4902, abs=1e-3)
+    assert ci.high == pytest.approx(0.9433, abs=1e-3)
+
+
+def test_wilson_interval_stays_in_unit_range_at_the_extremes() -> None:
+    """All failures gives a lower bound of exactly 0 and a positive upper bound."""
+    ci = wilson_interval(0, 20)
+    assert ci.low == 0.0 and 0.0 < ci.high < 0.2
+
+
+def test_mean_interval_matches_hand_computation() -> None:
+    """Values 1, 2, 3: mean 2, sd 1, half-width 1.96 / sqrt(3)."""
+    ci = mean_interval([1.0, 2.0, 3.0])
+    assert ci.mean == pytest.approx(2.0)
+    assert ci.high - ci.mean == pytest.approx(1.959964 / math.sqrt(3), rel=1e-5)
+
+
+def test_summary_and_per_category_table() -> None:
+    """Means are per-episode averages; the table has one row per category."""
+    records = [_rec(1, 0.5, 0.0), _rec(0, 0.0, 3.0), _rec(1, 1.0, 0.05, "bed")]
+    s = summarize(records)
+    assert s["episodes"] == 3
+    assert s["success"] == pytest.approx(2 / 3)
+    assert s["spl"] == pytest.approx(0.5)
+    assert s["distance_to_goal"] == pytest.approx(3.05 / 3)
+    by_cat = summarize_by(records, "object_category")
+    assert list(by_cat) == ["bed", "chair"]
+    table = markdown_table(by_cat, first_column="category")
+    assert table.count("\n") == 4
+    assert "| chair | 2 | 0.500 [" in table
