@@ -161,7 +161,7 @@ def _create_context() -> Any:
             "pip install moderngl"
         ) from None
     try:
-        ctx = moderngl.create_standalone_context(backend="egl", require=330)
+        ctx = moderngl.create_standalone_context(backend="egl", require=330)  # type: ignore[arg-type]
     except Exception as exc:
         raise RendererUnavailableError(
             f"no headless OpenGL 3.3 context via EGL ({_one_line(exc)}); {hint}"
@@ -328,15 +328,13 @@ class Renderer:
 
     def _read_back(self) -> RenderedFrame:
         h, w = self._config.height_px, self._config.width_px
-        rgba = np.empty((h, w, 4), np.uint8)
+        rgb = np.empty((h, w, 3), np.uint8)
         depth = np.empty((h, w), np.float32)
         ids = np.empty((h, w), np.int32)
-        self._fbo.read_into(rgba, components=4, attachment=0, dtype="f1")
+        self._fbo.read_into(rgb, components=3, attachment=0, dtype="f1")
         self._fbo.read_into(depth, components=1, attachment=1, dtype="f4")
         self._fbo.read_into(ids, components=1, attachment=2, dtype="i4")
-        return RenderedFrame(
-            rgb=np.ascontiguousarray(rgba[:, :, :3]), depth_m=depth, instance_id=ids
-        )
+        return RenderedFrame(rgb=rgb, depth_m=depth, instance_id=ids)
 
     # -- lifetime -------------------------------------------------------------------------------
 
@@ -383,8 +381,8 @@ class Renderer:
 def synthetic_benchmark_scene(seed: int = 0, rooms_per_side: int = 3) -> Scene:
     """A closed grid of furnished rooms of about 25k triangles, for timing the renderer.
 
-    Each 4 m x 4 m room has a floor, a ceiling, four walls with doorways and about 60 boxes
-    and 12 cylinders of furniture-sized clutter with varied patterns; instance ids count up
+    Each 4 m x 4 m room has a floor, a ceiling, four walls with doorways and about 110 boxes
+    and 24 cylinders of furniture-sized clutter with varied patterns; instance ids count up
     from 1. Use generated houses for the figures you report; this scene only stands in for
     them where none exist.
 
@@ -402,10 +400,10 @@ def synthetic_benchmark_scene(seed: int = 0, rooms_per_side: int = 3) -> Scene:
             x0, z0 = i * size_m, j * size_m
             rooms.append(Room(len(rooms), "room", (x0 + 0.1, z0 + 0.1), (x0 + 3.9, z0 + 3.9)))
             parts += _room_shell(x0, z0, size_m, height_m, rng)
-            for _ in range(60):
+            for _ in range(110):
                 parts.append(_clutter_box(x0, z0, size_m, rng, next_id))
                 next_id += 1
-            for _ in range(12):
+            for _ in range(24):
                 parts.append(_clutter_cylinder(x0, z0, size_m, rng, next_id))
                 next_id += 1
     return Scene(
