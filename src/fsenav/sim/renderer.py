@@ -208,7 +208,7 @@ class Renderer:
     """
 
     def __init__(self, config: RendererConfig = RendererConfig()) -> None:
-        self._ctx = _create_context()
+        self._ctx = _create_context()  # and makes it current
         self._config = config
         self._program = self._ctx.program(
             vertex_shader=_shader_source("scene.vert.glsl"),
@@ -238,39 +238,41 @@ class Renderer:
 
     def set_resolution(self, width_px: int, height_px: int) -> None:
         """Change the image size (the field of view stays); reallocates the framebuffer."""
-        self._config = replace(self._config, width_px=width_px, height_px=height_px)
-        self._release_framebuffer()
-        size = (width_px, height_px)
-        self._attachments = [
-            self._ctx.renderbuffer(size, components=4, dtype="f1"),
-            self._ctx.renderbuffer(size, components=1, dtype="f4"),
-            self._ctx.renderbuffer(size, components=1, dtype="i4"),
-        ]
-        depth_buffer = self._ctx.depth_renderbuffer(size)
-        self._fbo = self._ctx.framebuffer(
-            color_attachments=self._attachments, depth_attachment=depth_buffer
-        )
-        self._attachments.append(depth_buffer)
-        self._proj = projection_matrix(self._config)
+        with self._ctx:  # another renderer's context may be current
+            self._config = replace(self._config, width_px=width_px, height_px=height_px)
+            self._release_framebuffer()
+            size = (width_px, height_px)
+            self._attachments = [
+                self._ctx.renderbuffer(size, components=4, dtype="f1"),
+                self._ctx.renderbuffer(size, components=1, dtype="f4"),
+                self._ctx.renderbuffer(size, components=1, dtype="i4"),
+            ]
+            depth_buffer = self._ctx.depth_renderbuffer(size)
+            self._fbo = self._ctx.framebuffer(
+                color_attachments=self._attachments, depth_attachment=depth_buffer
+            )
+            self._attachments.append(depth_buffer)
+            self._proj = projection_matrix(self._config)
 
     # -- scene ----------------------------------------------------------------------------------
 
     def load_scene(self, scene: Scene) -> None:
         """Upload ``scene``'s mesh and lighting, replacing any previous scene."""
-        self._release_scene()
-        mesh = scene.mesh
-        self._scene = scene
-        self._set_lighting(scene.lighting, scene.wall_height_m)
-        if mesh.num_triangles == 0:
-            return
-        self._vbo = self._ctx.buffer(_interleave(mesh).tobytes())
-        self._ibo = self._ctx.buffer(np.ascontiguousarray(mesh.faces, dtype=np.int32).tobytes())
-        self._vao = self._ctx.vertex_array(
-            self._program,
-            [(self._vbo, _VERTEX_FORMAT, *_VERTEX_ATTRIBUTES)],
-            index_buffer=self._ibo,
-            index_element_size=4,
-        )
+        with self._ctx:  # another renderer's context may be current
+            self._release_scene()
+            mesh = scene.mesh
+            self._scene = scene
+            self._set_lighting(scene.lighting, scene.wall_height_m)
+            if mesh.num_triangles == 0:
+                return
+            self._vbo = self._ctx.buffer(_interleave(mesh).tobytes())
+            self._ibo = self._ctx.buffer(np.ascontiguousarray(mesh.faces, dtype=np.int32).tobytes())
+            self._vao = self._ctx.vertex_array(
+                self._program,
+                [(self._vbo, _VERTEX_FORMAT, *_VERTEX_ATTRIBUTES)],
+                index_buffer=self._ibo,
+                index_element_size=4,
+            )
 
     def _set_lighting(self, lighting: Lighting, wall_height_m: float) -> None:
         to_light = -np.asarray(lighting.direction, np.float64)
@@ -309,19 +311,20 @@ class Renderer:
         """
         if self._closed:
             raise RuntimeError("Renderer.render called after close()")
-        cfg = self._config
-        eye = np.asarray(position_xyz, np.float64).reshape(3) + (0.0, cfg.camera_height_m, 0.0)
-        view_proj = self._proj @ view_matrix(eye, heading_rad)
-        self._fbo.use()
-        self._fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        if self._vao is not None:
-            self._program["u_view_proj"].write(view_proj.T.astype(np.float32).tobytes())
-            self._set_uniform("u_eye", eye)
-            self._set_uniform("u_forward", camera_axes(heading_rad)[2])
-            self._ctx.enable_only(self._ctx.DEPTH_TEST | self._cull_flag())
-            self._ctx.front_face = "cw"  # the y flip in the projection mirrors the winding
-            self._vao.render()
-        return self._read_back()
+        with self._ctx:  # another renderer's context may be current
+            cfg = self._config
+            eye = np.asarray(position_xyz, np.float64).reshape(3) + (0.0, cfg.camera_height_m, 0.0)
+            view_proj = self._proj @ view_matrix(eye, heading_rad)
+            self._fbo.use()
+            self._fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            if self._vao is not None:
+                self._program["u_view_proj"].write(view_proj.T.astype(np.float32).tobytes())
+                self._set_uniform("u_eye", eye)
+                self._set_uniform("u_forward", camera_axes(heading_rad)[2])
+                self._ctx.enable_only(self._ctx.DEPTH_TEST | self._cull_flag())
+                self._ctx.front_face = "cw"  # the y flip in the projection mirrors the winding
+                self._vao.render()
+            return self._read_back()
 
     def _cull_flag(self) -> int:
         return int(self._ctx.CULL_FACE) if self._config.cull_back_faces else 0
@@ -356,9 +359,10 @@ class Renderer:
         """Free the GPU objects and the context; the renderer cannot be used afterwards."""
         if self._closed:
             return
-        self._release_scene()
-        self._release_framebuffer()
-        self._program.release()
+        with self._ctx:
+            self._release_scene()
+            self._release_framebuffer()
+            self._program.release()
         self._ctx.release()
         self._closed = True
 
