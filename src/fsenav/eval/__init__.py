@@ -1,0 +1,1 @@
+"""Evaluation: Habitat's ObjectNav metrics (pure functions), the episode runner, reports."""

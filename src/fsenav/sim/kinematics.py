@@ -1,0 +1,187 @@
+"""Agent motion with Habitat's discrete actions and cylinder collisions (issue 2, item 4).
+
+The agent is a vertical cylinder (radius :attr:`~fsenav.sim.navigability.NavGridConfig.
+agent_radius_m`) standing on the floor. ``MOVE_FORWARD`` advances it along its heading in
+sub-steps of at most :attr:`KinematicsConfig.collision_substep_m` and stops it at the last
+position where it fits (:meth:`~fsenav.sim.navigability.NavGrid.is_navigable_many`): no
+sliding along walls, as in Habitat's ObjectNav. Turns rotate it in place.
+
+Headings are rotations about world ``+y`` (0 faces ``-z``, positive = counter-clockwise seen
+from above = ``TURN_LEFT``), wrapped to ``[-pi, pi)``.
+
+Actuation noise (off by default) perturbs each action with seeded Gaussian errors: the forward
+distance, a lateral drift perpendicular to the heading, and the rotation (of turns, and a small
+one of forward moves). Its defaults are of the order reported for LoCoBot-style bases
+(a few centimetres per 25 cm step, a degree or two per 30-degree turn).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fsenav.core.geometry import forward_xz, wrap_angle
+from fsenav.sim.navigability import NavGrid
+
+
+class Action(IntEnum):
+    """Habitat's ObjectNav actions (the values are Habitat's action indices)."""
+
+    STOP = 0
+    MOVE_FORWARD = 1
+    TURN_LEFT = 2
+    TURN_RIGHT = 3
+
+
+NUM_ACTIONS = len(Action)
+"""Size of the discrete action space."""
+
+
+@dataclass(frozen=True)
+class KinematicsConfig:
+    """Step sizes of the discrete actions (Habitat's ObjectNav defaults)."""
+
+    forward_step_m: float = 0.25
+    """Distance of one ``MOVE_FORWARD``, metres."""
+    turn_angle_deg: float = 30.0
+    """Rotation of one ``TURN_LEFT`` / ``TURN_RIGHT``, degrees."""
+    collision_substep_m: float = 0.01
+    """Longest sub-step of a forward move checked for collision, metres."""
+    collision_min_moved_fraction: float = 1.0
+    """A forward move counts as collided when it covers less than this fraction of its
+    (possibly noisy) length; 1.0 = any shortening by a contact."""
+
+    def __post_init__(self) -> None:
+        if self.forward_step_m < 0 or self.collision_substep_m <= 0:
+            raise ValueError("forward_step_m must be >= 0 and collision_substep_m > 0")
+
+    @property
+    def turn_angle_rad(self) -> float:
+        """:attr:`turn_angle_deg` in radians."""
+        return math.radians(self.turn_angle_deg)
+
+
+@dataclass(frozen=True)
+class ActuationNoiseConfig:
+    """Seeded Gaussian actuation noise (standard deviations; all zero-mean)."""
+
+    forward_std_m: float = 0.025
+    """Error of a forward move's length, metres."""
+    lateral_std_m: float = 0.01
+    """Sideways drift of a forward move, perpendicular to the heading, metres."""
+    forward_rotation_std_deg: float = 1.0
+    """Heading change during a forward move, degrees."""
+    turn_std_deg: float = 1.5
+    """Error of a turn's angle, degrees."""
+
+
+@dataclass(frozen=True)
+class AgentState:
+    """Where the agent stands: ``position`` (3,) world metres on the floor, and its heading."""
+
+    position: NDArray[np.float64]
+    heading_rad: float
+
+    def __post_init__(self) -> None:
+        pos = np.asarray(self.position, dtype=np.float64).reshape(3).copy()
+        pos.setflags(write=False)
+        object.__setattr__(self, "position", pos)
+        object.__setattr__(self, "heading_rad", wrap_angle(float(self.heading_rad)))
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """Outcome of one action.
+
+    Attributes:
+        state: the pose after the action.
+        collided: a forward move was cut short by an obstacle.
+        moved_m: length of the displacement on the ground plane, metres.
+    """
+
+    state: AgentState
+    collided: bool
+    moved_m: float
+
+
+def _turn(
+    state: AgentState,
+    sign: float,
+    config: KinematicsConfig,
+    rng: np.random.Generator | None,
+    noise: ActuationNoiseConfig | None,
+) -> StepResult:
+    angle = sign * config.turn_angle_rad
+    if noise is not None and rng is not None:
+        angle += math.radians(noise.turn_std_deg) * float(rng.standard_normal())
+    return StepResult(AgentState(state.position, state.heading_rad + angle), False, 0.0)
+
+
+def _forward(
+    state: AgentState,
+    navgrid: NavGrid,
+    config: KinematicsConfig,
+    rng: np.random.Generator | None,
+    noise: ActuationNoiseConfig | None,
+) -> StepResult:
+    distance, lateral, rotation = config.forward_step_m, 0.0, 0.0
+    if noise is not None and rng is not None:
+        e = rng.standard_normal(3)
+        distance += noise.forward_std_m * float(e[0])
+        lateral = noise.lateral_std_m * float(e[1])
+        rotation = math.radians(noise.forward_rotation_std_deg) * float(e[2])
+    fx, fz = forward_xz(state.heading_rad)
+    # Right of the heading is the forward vector turned clockwise: (-fz, fx) in (x, z).
+    move = np.array([distance * fx - lateral * fz, distance * fz + lateral * fx])
+    length = float(np.hypot(*move))
+    start = state.position[[0, 2]]
+    n_sub = max(math.ceil(length / config.collision_substep_m), 1)
+    t = np.arange(1, n_sub + 1, dtype=np.float64) / n_sub
+    path = start[None, :] + t[:, None] * move[None, :]
+    fits = navgrid.is_navigable_many(path)
+    blocked = np.flatnonzero(~fits)
+    last_ok = n_sub if blocked.size == 0 else int(blocked[0])
+    end = start if last_ok == 0 else path[last_ok - 1]
+    moved = float(np.hypot(*(end - start)))
+    collided = moved < config.collision_min_moved_fraction * length - 1e-9
+    new_pos = np.array([end[0], state.position[1], end[1]])
+    return StepResult(AgentState(new_pos, state.heading_rad + rotation), collided, moved)
+
+
+def step_agent(
+    state: AgentState,
+    action: Action | int,
+    navgrid: NavGrid,
+    config: KinematicsConfig = KinematicsConfig(),
+    rng: np.random.Generator | None = None,
+    noise: ActuationNoiseConfig | None = None,
+) -> StepResult:
+    """Apply one discrete action.
+
+    Args:
+        state: the current pose.
+        action: an :class:`Action` (or its integer value).
+        navgrid: where the agent may stand.
+        config: step sizes.
+        rng: source of actuation noise; required for noise to apply.
+        noise: actuation noise, or None for exact motion.
+
+    Returns:
+        The new pose, whether a forward move was blocked, and the distance moved. ``STOP``
+        leaves the pose unchanged.
+
+    Raises:
+        ValueError: ``action`` is not one of :class:`Action`.
+    """
+    act = Action(int(action))
+    if act is Action.MOVE_FORWARD:
+        return _forward(state, navgrid, config, rng, noise)
+    if act is Action.TURN_LEFT:
+        return _turn(state, 1.0, config, rng, noise)
+    if act is Action.TURN_RIGHT:
+        return _turn(state, -1.0, config, rng, noise)
+    return StepResult(state, False, 0.0)
