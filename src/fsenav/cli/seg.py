@@ -1,0 +1,180 @@
+"""``fsenav seg``: render segmentation data, train the RGB-D segmenter, evaluate it.
+
+Examples::
+
+    fsenav seg dataset --split train --houses 40 --frames-per-house 150 --out data/seg/train
+    fsenav seg train --data data/seg/train --out runs/seg --preset cpu --minutes 90
+    fsenav seg train --data data/seg/train --out runs/seg --resume
+    fsenav seg eval --split val --checkpoint runs/seg/model.pt --json
+    fsenav seg eval --split data/seg/val --checkpoint runs/seg/model.pt --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from fsenav.core.errors import FsenavError
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``seg`` with its ``dataset``, ``train`` and ``eval`` subcommands."""
+    parser = subparsers.add_parser(
+        "seg", help="semantic segmentation: data, training, evaluation", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    sub = parser.add_subparsers(dest="seg_command", required=True, metavar="SUBCOMMAND")
+    _add_dataset(sub)
+    _add_train(sub)
+    _add_eval(sub)
+
+
+def _add_render_args(p: argparse.ArgumentParser, houses: int, frames: int) -> None:
+    p.add_argument("--houses", type=int, default=houses, help="houses of the split to render")
+    p.add_argument("--frames-per-house", type=int, default=frames, help="frames per house")
+    p.add_argument("--size", default="160x120", help="frame size WxH (default 160x120)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the camera poses")
+
+
+def _add_dataset(sub: Any) -> None:
+    p = sub.add_parser("dataset", help="render labelled frames of a split's houses to .npz shards")
+    p.add_argument("--split", default="train", help="house split (default train)")
+    p.add_argument("--out", required=True, type=Path, help="dataset folder (resumable)")
+    _add_render_args(p, houses=20, frames=100)
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=run_dataset)
+
+
+def _add_train(sub: Any) -> None:
+    p = sub.add_parser("train", help="train the RGB-D segmenter on a dataset folder")
+    p.add_argument("--data", required=True, type=Path, help="dataset folder (fsenav seg dataset)")
+    p.add_argument("--out", required=True, type=Path, help="run folder: model.pt, logs, state")
+    p.add_argument("--preset", default="cpu", choices=("cpu", "paper", "debug"),
+                   help="training preset (network and defaults)")  # fmt: skip
+    p.add_argument("--epochs", type=int, help="passes over the data")
+    p.add_argument("--minutes", type=float, help="wall-clock budget of this call (0: none)")
+    p.add_argument("--batch-size", type=int, help="frames per step")
+    p.add_argument("--lr", type=float, help="AdamW peak learning rate")
+    p.add_argument("--checkpoint-every", type=int, help="steps between checkpoints")
+    p.add_argument("--device", help="torch device (cpu, cuda:0, ...)")
+    p.add_argument("--threads", type=int, help="torch CPU threads")
+    p.add_argument("--seed", type=int, help="seed of initialisation and shuffling")
+    p.add_argument("--no-augment", action="store_true", help="train without augmentation")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=run_train)
+
+
+def _add_eval(sub: Any) -> None:
+    p = sub.add_parser("eval", help="IoU of a segmenter on a split's houses or a dataset folder")
+    p.add_argument("--split", default="val",
+                   help="split name (rendered on the fly) or a dataset folder")  # fmt: skip
+    p.add_argument("--checkpoint", default=None,
+                   help="checkpoint .pt, or a segmenter spec (gt, module:callable); "
+                        "default: the committed checkpoint")  # fmt: skip
+    _add_render_args(p, houses=10, frames=50)
+    p.add_argument("--threshold", type=float, default=0.5, help="confidence threshold")
+    p.add_argument("--device", default="cpu", help="torch device")
+    p.add_argument("--json", action="store_true", help="print the result as JSON (last line)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=run_eval)
+
+
+def run_dataset(args: argparse.Namespace) -> int:
+    """``fsenav seg dataset``."""
+    from fsenav.perception.seg_dataset import SegDatasetConfig, parse_size, write_dataset
+
+    w, h = parse_size(args.size)
+    config = SegDatasetConfig(
+        split=args.split,
+        num_houses=args.houses,
+        frames_per_house=args.frames_per_house,
+        width_px=w,
+        height_px=h,
+        seed=args.seed,
+    )
+    out = write_dataset(config, args.out, progress=not args.no_progress)
+    print(f"wrote {config.num_houses * config.frames_per_house} frames to {out}")
+    return 0
+
+
+def _train_config(args: argparse.Namespace) -> Any:
+    from fsenav.perception.seg_dataset import AugmentConfig
+    from fsenav.perception.seg_train import SegTrainConfig
+
+    config = SegTrainConfig.preset_config(args.preset)
+    overrides = {
+        "epochs": args.epochs,
+        "max_minutes": args.minutes,
+        "batch_size": args.batch_size,
+        "learning_rate": args.lr,
+        "checkpoint_every_steps": args.checkpoint_every,
+        "device": args.device,
+        "num_threads": args.threads,
+        "seed": args.seed,
+    }
+    config = replace(config, **{k: v for k, v in overrides.items() if v is not None})
+    if args.no_augment:
+        config = replace(config, augment=AugmentConfig.none())
+    return config
+
+
+def run_train(args: argparse.Namespace) -> int:
+    """``fsenav seg train``."""
+    from fsenav.perception.seg_train import train
+
+    summary = train(
+        args.data, args.out, _train_config(args), resume=args.resume,
+        progress=not args.no_progress,
+    )  # fmt: skip
+    print(
+        f"trained {summary.steps} steps ({summary.epochs_done} epochs, {summary.minutes:.1f} min): "
+        f"loss {summary.first_loss:.4f} -> {summary.last_loss:.4f}; "
+        f"checkpoint {summary.checkpoint_path}"
+    )
+    return 0
+
+
+def _eval_frames(args: argparse.Namespace) -> Any:
+    from fsenav.perception.seg_dataset import (
+        SegDatasetConfig,
+        iter_split_frames,
+        load_dataset,
+        parse_size,
+    )
+
+    if Path(args.split).is_dir():
+        return [load_dataset(args.split)[1]]
+    if "/" in args.split:
+        raise FsenavError(f"dataset folder {args.split} does not exist")
+    w, h = parse_size(args.size)
+    config = SegDatasetConfig(
+        split=args.split,
+        num_houses=args.houses,
+        frames_per_house=args.frames_per_house,
+        width_px=w,
+        height_px=h,
+        seed=args.seed,
+    )
+    return iter_split_frames(config)
+
+
+def run_eval(args: argparse.Namespace) -> int:
+    """``fsenav seg eval``; with ``--json`` the last line is the JSON result."""
+    from fsenav.perception.seg_train import evaluate
+    from fsenav.perception.segmenter import DEFAULT_CHECKPOINT, load_segmenter
+
+    spec = args.checkpoint or str(DEFAULT_CHECKPOINT)
+    segmenter = load_segmenter(spec, confidence_threshold=args.threshold, device=args.device)
+    result = evaluate(segmenter, _eval_frames(args), progress=not args.no_progress)
+    report = result.to_json_dict()
+    report.update({"split": str(args.split), "segmenter": spec})
+    if not args.json:
+        for name, iou in report["per_category_iou"].items():
+            print(f"{name:>14}  {'-' if iou is None else f'{iou:.3f}'}")
+        print(f"mIoU {report['miou']}  goal mIoU {report['miou_goal']}  ({result.frames} frames)")
+    else:
+        print(json.dumps(report))
+    return 0
