@@ -135,6 +135,76 @@ def projection_matrix(config: RendererConfig) -> NDArray[np.float64]:
 
 
 # --------------------------------------------------------------------------------------------
+# Coarse frustum culling: triangles sorted into ground-plane chunks
+
+
+def frustum_planes(view_proj: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(6, 4) frustum planes ``(a, b, c, d)`` of a clip matrix; inside: ``ax + by + cz + d >= 0``.
+
+    Rows of the clip matrix combine into the left, right, bottom, top, near and far planes
+    (a point is inside when ``-w <= x, y, z <= w`` in clip space).
+    """
+    m = view_proj
+    return np.stack([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
+
+
+@dataclass(frozen=True)
+class _Chunks:
+    """A mesh's triangles sorted by ground-plane chunk, with each chunk's bounding box.
+
+    Attributes:
+        faces: (F, 3) int32 the mesh's faces, reordered so each chunk's are contiguous.
+        starts: (C,) index of each chunk's first face in ``faces``.
+        counts: (C,) number of faces in each chunk.
+        box_min: (C, 3) chunk bounding-box minimum, world metres.
+        box_max: (C, 3) chunk bounding-box maximum.
+    """
+
+    faces: NDArray[np.int32]
+    starts: NDArray[np.int64]
+    counts: NDArray[np.int64]
+    box_min: NDArray[np.float64]
+    box_max: NDArray[np.float64]
+
+    @staticmethod
+    def build(mesh: SceneMesh, chunk_m: float = 2.0) -> _Chunks:
+        """Group triangles by the ``chunk_m`` square cell their centroid lies in."""
+        tri = mesh.positions[mesh.faces].astype(np.float64)  # (F, 3 corners, 3)
+        cell = np.floor(tri.mean(axis=1)[:, [0, 2]] / chunk_m).astype(np.int64)
+        cell -= cell.min(axis=0)
+        key = cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1]
+        order = np.argsort(key, kind="stable")
+        key, tri = key[order], tri[order]
+        starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        counts = np.diff(np.r_[starts, len(key)])
+        return _Chunks(
+            faces=np.ascontiguousarray(mesh.faces[order], dtype=np.int32),
+            starts=starts,
+            counts=counts,
+            box_min=np.minimum.reduceat(tri.min(axis=1), starts, axis=0),
+            box_max=np.maximum.reduceat(tri.max(axis=1), starts, axis=0),
+        )
+
+    def visible_ranges(self, view_proj: NDArray[np.float64]) -> list[tuple[int, int]]:
+        """``(first_face, face_count)`` runs of chunks whose box meets the view frustum."""
+        planes = frustum_planes(view_proj)
+        # The box corner farthest along each plane's normal; outside if even it is behind.
+        far_corner = np.where(
+            planes[None, :, :3] >= 0, self.box_max[:, None], self.box_min[:, None]
+        )
+        inside = np.einsum("cpk,pk->cp", far_corner, planes[:, :3]) + planes[:, 3] >= 0
+        visible = np.flatnonzero(inside.all(axis=1))
+        if visible.size == 0:
+            return []
+        breaks = np.flatnonzero(np.diff(visible) != 1)
+        run_first = visible[np.r_[0, breaks + 1]]
+        run_last = visible[np.r_[breaks, visible.size - 1]]
+        first = self.starts[run_first]
+        end = self.starts[run_last] + self.counts[run_last]
+        return [(int(a), int(b - a)) for a, b in zip(first, end, strict=True)]
+
+
+# --------------------------------------------------------------------------------------------
 # The renderer
 
 _VERTEX_FORMAT = "3f 3f 3f 3f 2f 1i"
@@ -217,6 +287,7 @@ class Renderer:
         self._vbo: Any = None
         self._ibo: Any = None
         self._vao: Any = None
+        self._chunks: _Chunks | None = None
         self._fbo: Any = None
         self._attachments: list[Any] = []
         self._scene: Scene | None = None
@@ -265,8 +336,9 @@ class Renderer:
             self._set_lighting(scene.lighting, scene.wall_height_m)
             if mesh.num_triangles == 0:
                 return
+            self._chunks = _Chunks.build(mesh)
             self._vbo = self._ctx.buffer(_interleave(mesh).tobytes())
-            self._ibo = self._ctx.buffer(np.ascontiguousarray(mesh.faces, dtype=np.int32).tobytes())
+            self._ibo = self._ctx.buffer(self._chunks.faces.tobytes())
             self._vao = self._ctx.vertex_array(
                 self._program,
                 [(self._vbo, _VERTEX_FORMAT, *_VERTEX_ATTRIBUTES)],
@@ -317,13 +389,14 @@ class Renderer:
             view_proj = self._proj @ view_matrix(eye, heading_rad)
             self._fbo.use()
             self._fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-            if self._vao is not None:
+            if self._vao is not None and self._chunks is not None:
                 self._program["u_view_proj"].write(view_proj.T.astype(np.float32).tobytes())
                 self._set_uniform("u_eye", eye)
                 self._set_uniform("u_forward", camera_axes(heading_rad)[2])
                 self._ctx.enable_only(self._ctx.DEPTH_TEST | self._cull_flag())
                 self._ctx.front_face = "cw"  # the y flip in the projection mirrors the winding
-                self._vao.render()
+                for first, count in self._chunks.visible_ranges(view_proj):
+                    self._vao.render(vertices=3 * count, first=3 * first)
             return self._read_back()
 
     def _cull_flag(self) -> int:
