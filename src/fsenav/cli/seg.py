@@ -19,6 +19,7 @@ from typing import Any
 
 from fsenav.core.errors import FsenavError
 
+
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``seg`` with its ``dataset``, ``train`` and ``eval`` subcommands."""
     parser = subparsers.add_parser(

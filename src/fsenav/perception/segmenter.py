@@ -359,11 +359,12 @@ class LearnedSegmenter:
         hw = rgb.shape[-2:]
         with torch.inference_mode():
             probs = self.probabilities(rgb, depth_m)[0, 1:]
-            if self.confidence_threshold > 0.0:
-                probs = probs.masked_fill(probs < self.confidence_threshold, 0.0)
             if probs.shape[-2:] != hw:
                 probs = F.interpolate(probs[None], size=hw, mode="bilinear", align_corners=False)[0]
-        scores: ScoreArray = probs.clamp_(0.0, 1.0).cpu().numpy().astype(np.float32, copy=False)
+            if self.confidence_threshold > 0.0:
+                probs = probs.masked_fill(probs < self.confidence_threshold, 0.0)
+            probs = probs.clamp_(0.0, 1.0).cpu()
+        scores: ScoreArray = probs.numpy().astype(np.float32, copy=False)
         return scores
 
     def probabilities(self, rgb: torch.Tensor, depth_m: torch.Tensor) -> torch.Tensor:

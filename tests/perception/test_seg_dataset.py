@@ -1,0 +1,104 @@
+"""Segmentation data: poses, labels, the shard format, resumable writing, rendering houses."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fsenav.core.categories import NUM_CATEGORIES
+from fsenav.core.errors import FsenavError
+from fsenav.perception.seg_dataset import (
+    DatasetError,
+    FrameBatch,
+    SegDatasetConfig,
+    labels_from_instances,
+    load_dataset,
+    parse_size,
+    read_shard,
+    sample_poses,
+    shard_path,
+    write_meta,
+    write_shard,
+)
+
+
+class CorridorNav:
+    """A fake navigability grid: free where |x| <= 1 m, and any z; samples at the origin."""
+
+    def sample_navigable(self, rng: np.random.Generator) -> np.ndarray:
+        return np.array([0.0, 0.0, float(rng.uniform(-5, 5))])
+
+    def is_navigable(self, x_m: float, z_m: float) -> bool:
+        return abs(x_m) <= 1.0
+
+
+def test_poses_mix_walks_and_random_views_and_walks_move_like_habitat() -> None:
+    """Walk poses differ by one 0.25 m forward step or one 30 degree turn, never leave the grid."""
+    nav = CorridorNav()
+    poses = sample_poses(nav, np.random.default_rng(0), 40, walk_fraction=0.5, walk_length=10)
+    assert len(poses) == 40
+    for walk in range(2):
+        for (p0, h0), (p1, h1) in zip(poses[walk * 10 : walk * 10 + 9], poses[walk * 10 + 1 :],
+                                      strict=False):  # fmt: skip
+            step = float(np.hypot(p1[0] - p0[0], p1[2] - p0[2]))
+            turned = abs(h1 - h0)
+            assert (step == pytest.approx(0.25) and turned == 0) or (
+                step == 0 and turned == pytest.approx(math.radians(30))
+            )
+            assert nav.is_navigable(p1[0], p1[2])
+
+
+def test_labels_come_from_the_instance_lookup_and_unknown_ids_are_background() -> None:
+    """instance -> category through the table; ids beyond it map to 0."""
+    lookup = np.array([0, 3, 7], np.int32)
+    ids = np.array([[0, 1], [2, 9]], np.int32)
+    np.testing.assert_array_equal(labels_from_instances(ids, lookup), [[0, 3], [7, 0]])
+
+
+def test_shard_round_trip(tmp_path: Path, synthetic_frames: Callable[..., FrameBatch]) -> None:
+    """A written shard reads back with identical arrays and dtypes."""
+    frames = synthetic_frames(3)
+    path = shard_path(tmp_path, 7)
+    write_shard(path, frames, 7)
+    back = read_shard(path)
+    for name in ("rgb", "depth_mm", "label", "position_xyz", "heading_rad"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(frames, name))
+        assert getattr(back, name).dtype == getattr(frames, name).dtype
+    assert [p.name for p in tmp_path.iterdir()] == ["shard_000007.npz"]
+
+
+def test_a_folder_resumes_only_with_the_same_settings(tmp_path: Path) -> None:
+    """meta.json pins the settings: same ones pass, other ones are a DatasetError."""
+    config = SegDatasetConfig(num_houses=2, frames_per_house=3)
+    write_meta(tmp_path, config)
+    write_meta(tmp_path, config)
+    with pytest.raises(DatasetError, match="other settings"):
+        write_meta(tmp_path, SegDatasetConfig(num_houses=2, frames_per_house=4))
+
+
+def test_dataset_folders_concatenate_their_shards(synthetic_dataset: Path) -> None:
+    """load_dataset returns every frame of every shard."""
+    meta, frames = load_dataset(synthetic_dataset)
+    assert len(frames) == 12 and meta["config"]["width_px"] == 64
+    assert int(frames.label.max()) <= NUM_CATEGORIES
+
+
+def test_empty_or_foreign_folders_are_user_errors(tmp_path: Path) -> None:
+    """No meta.json, or no shard: DatasetError saying what to do."""
+    with pytest.raises(DatasetError, match="no meta.json"):
+        load_dataset(tmp_path)
+    write_meta(tmp_path, SegDatasetConfig())
+    with pytest.raises(DatasetError, match="fsenav seg dataset"):
+        load_dataset(tmp_path)
+
+
+def test_sizes_parse_as_width_by_height() -> None:
+    """'160x120' is (160, 120); malformed or tiny sizes are user errors."""
+    assert parse_size("160x120") == (160, 120)
+    for bad in ("160", "ax b", "8x8"):
+        with pytest.raises(FsenavError):
+            parse_size(bad)

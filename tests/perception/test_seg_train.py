@@ -1,0 +1,176 @@
+"""Training, evaluation metrics, augmentation and the ``fsenav seg`` commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from fsenav.core.categories import GOAL_CATEGORIES, NUM_CATEGORIES
+from fsenav.core.errors import FsenavError
+from fsenav.perception.seg_dataset import AugmentConfig, FrameBatch, augment_batch
+from fsenav.perception.seg_train import (
+    SegTrainConfig,
+    class_weights,
+    confusion_matrix,
+    evaluate,
+    iou_from_confusion,
+    predict_labels,
+    train,
+)
+from fsenav.perception.segmenter import GroundTruthSegmenter, LearnedSegmenter
+
+K = NUM_CATEGORIES + 1
+
+
+def test_iou_from_a_hand_made_confusion_matrix() -> None:
+    """chair: 2 right, 1 missed, 1 false alarm -> IoU 2/4; toilet perfect -> 1; absent -> None."""
+    label = np.array([0, 0, 1, 1, 1, 5, 5])
+    pred = np.array([0, 1, 1, 1, 0, 5, 5])
+    result = iou_from_confusion(confusion_matrix(pred, label))
+    assert result.per_category_iou["chair"] == pytest.approx(0.5)
+    assert result.per_category_iou["toilet"] == pytest.approx(1.0)
+    assert result.per_category_iou["bed"] is None
+    assert result.miou == pytest.approx(0.75)
+    assert result.miou_goal == pytest.approx(0.75)
+    assert result.pixel_accuracy == pytest.approx(5 / 7)
+
+
+def test_goal_miou_ignores_non_goal_categories() -> None:
+    """A perfect sink (not a goal) raises miou but leaves miou_goal at the chair's IoU."""
+    label = np.array([1, 1, 8, 8])
+    pred = np.array([1, 0, 8, 8])
+    result = iou_from_confusion(confusion_matrix(pred, label))
+    assert result.miou_goal == pytest.approx(0.5)
+    assert result.miou == pytest.approx(0.75)
+    assert "sink" not in GOAL_CATEGORIES
+
+
+def test_all_zero_scores_predict_background() -> None:
+    """Pixels whose every category score is 0 (thresholded away) count as background."""
+    scores = np.zeros((NUM_CATEGORIES, 2, 2), np.float32)
+    scores[3, 0, 0] = 0.7
+    np.testing.assert_array_equal(predict_labels(scores), [[4, 0], [0, 0]])
+
+
+def test_ground_truth_segmenter_scores_perfect_iou(
+    synthetic_frames: Callable[..., FrameBatch],
+) -> None:
+    """Evaluating the ground-truth segmenter gives IoU 1 on every category present."""
+    result = evaluate(GroundTruthSegmenter(), [synthetic_frames(3)])
+    assert result.miou == 1.0 and result.miou_goal == 1.0 and result.frames == 3
+    present = {k for k, v in result.per_category_iou.items() if v is not None}
+    assert present == {"chair", "toilet"}
+
+
+def test_rare_classes_get_larger_weights() -> None:
+    """ENet weighting: a class with fewer pixels weighs more; 'none' weighs all equally."""
+    labels = np.array([0] * 90 + [1] * 9 + [2] * 1, np.uint8)
+    w = class_weights(labels, "enet")
+    assert w.shape == (K,) and w[2] > w[1] > w[0]
+    assert torch.equal(class_weights(labels, "none"), torch.ones(K))
+
+
+def test_augmentation_keeps_shapes_and_only_known_labels(
+    synthetic_frames: Callable[..., FrameBatch],
+) -> None:
+    """Augmented batches keep shapes, dtypes and value ranges; labels stay a subset."""
+    frames = synthetic_frames(4)
+    rgb = torch.from_numpy(frames.rgb).permute(0, 3, 1, 2).float() / 255
+    depth = torch.from_numpy(frames.depth_m())[:, None]
+    label = torch.from_numpy(frames.label).long()
+    gen = torch.Generator().manual_seed(0)
+    config = replace(AugmentConfig(), crop_prob=1.0)
+    a_rgb, a_depth, a_label = augment_batch(rgb, depth, label, config, gen)
+    assert a_rgb.shape == rgb.shape and a_depth.shape == depth.shape
+    assert a_label.shape == label.shape and a_label.dtype == torch.long
+    assert 0.0 <= a_rgb.min() and a_rgb.max() <= 1.0
+    assert set(a_label.unique().tolist()) <= {0, 1, 5}
+    assert not torch.equal(a_rgb, rgb)
+
+
+def test_flip_alone_mirrors_all_three_images(synthetic_frames: Callable[..., FrameBatch]) -> None:
+    """With only flips on (probability 1), rgb, depth and labels are mirrored exactly."""
+    frames = synthetic_frames(2)
+    rgb = torch.from_numpy(frames.rgb).permute(0, 3, 1, 2).float() / 255
+    depth = torch.from_numpy(frames.depth_m())[:, None]
+    label = torch.from_numpy(frames.label).long()
+    config = replace(AugmentConfig.none(), flip_prob=1.0)
+    out = augment_batch(rgb, depth, label, config, torch.Generator().manual_seed(0))
+    for before, after in zip((rgb, depth, label), out, strict=True):
+        assert torch.equal(after, before.flip(-1))
+
+
+def _debug_config() -> SegTrainConfig:
+    return replace(
+        SegTrainConfig.preset_config("debug"),
+        batch_size=4,
+        epochs=2,
+        num_threads=1,
+        checkpoint_every_steps=2,
+        log_every_steps=1,
+    )
+
+
+def test_training_writes_a_loadable_checkpoint_and_resumes(
+    synthetic_dataset: Path, tmp_path: Path
+) -> None:
+    """A tiny run writes model.pt/model.json/train_state.pt/tb; --resume continues the count."""
+    out = tmp_path / "run"
+    first = train(synthetic_dataset, out, _debug_config(), progress=False)
+    assert first.steps == 6  # 12 frames / batch 4 = 3 steps per epoch, 2 epochs
+    assert np.isfinite(first.first_loss) and np.isfinite(first.last_loss)
+    for name in ("model.pt", "model.json", "train_state.pt"):
+        assert (out / name).is_file()
+    assert any((out / "tb").iterdir())
+    resolved = json.loads((out / "model.json").read_text())
+    assert resolved["train"]["batch_size"] == 4 and resolved["model"]["name"] == "cpu"
+    LearnedSegmenter(out / "model.pt")  # loads
+    with pytest.raises(FsenavError, match="--resume"):
+        train(synthetic_dataset, out, _debug_config(), progress=False)
+    more = train(synthetic_dataset, out, replace(_debug_config(), epochs=3), resume=True,
+                 progress=False)  # fmt: skip
+    assert more.steps == 9
+
+
+def _cli(argv: Sequence[str]) -> int:
+    """Run ``fsenav ...`` through the real CLI if ``seg`` is registered there, else locally."""
+    from fsenav.cli import seg
+
+    try:
+        from fsenav.cli import _subcommands, main
+
+        if seg.register in _subcommands():
+            return main(list(argv))
+    except ImportError:  # the CLI table names modules that have not landed yet
+        pass
+    parser = argparse.ArgumentParser(prog="fsenav")
+    seg.register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(list(argv))
+    return int(args.func(args))
+
+
+def test_cli_train_then_eval_prints_json_last(
+    synthetic_dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`fsenav seg train` with a tiny budget, then `seg eval --json`: JSON with the mIoUs last."""
+    out = tmp_path / "run"
+    code = _cli(["seg", "train", "--data", str(synthetic_dataset), "--out", str(out),
+                 "--preset", "debug", "--epochs", "1", "--batch-size", "6", "--threads", "1",
+                 "--no-progress"])  # fmt: skip
+    assert code == 0 and (out / "model.pt").is_file()
+    capsys.readouterr()
+    code = _cli(["seg", "eval", "--split", str(synthetic_dataset), "--checkpoint",
+                 str(out / "model.pt"), "--json", "--no-progress"])  # fmt: skip
+    assert code == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    report = json.loads(last)
+    assert {"miou", "miou_goal", "per_category_iou"} <= set(report)
+    assert set(report["per_category_iou"]) >= set(GOAL_CATEGORIES)
+    assert report["frames"] == 12
