@@ -89,7 +89,7 @@ def test_dataset_folders_concatenate_their_shards(synthetic_dataset: Path) -> No
 
 def test_empty_or_foreign_folders_are_user_errors(tmp_path: Path) -> None:
     """No meta.json, or no shard: DatasetError saying what to do."""
-    with pytest.raises(DatasetError, match="no meta.json"):
+    with pytest.raises(DatasetError, match=r"no meta\.json"):
         load_dataset(tmp_path)
     write_meta(tmp_path, SegDatasetConfig())
     with pytest.raises(DatasetError, match="fsenav seg dataset"):
@@ -102,3 +102,26 @@ def test_sizes_parse_as_width_by_height() -> None:
     for bad in ("160", "ax b", "8x8"):
         with pytest.raises(FsenavError):
             parse_size(bad)
+
+
+def test_rendered_frames_are_labelled_with_the_visible_objects_category() -> None:
+    """Rendering a toy room with a bed box: shapes/dtypes match, and bed pixels carry its id."""
+    pytest.importorskip("moderngl")
+    from fsenav.core.categories import category_id
+    from fsenav.perception.seg_dataset import render_scene_frames
+    from fsenav.sim.renderer import RendererUnavailableError
+    from fsenav.sim.toy_scenes import open_room
+
+    scene = open_room(objects=(("bed", (2.0, 0.0, 1.0), (4.0, 0.6, 3.0)),))
+    config = SegDatasetConfig(frames_per_house=8, width_px=32, height_px=24, walk_length=4)
+    try:
+        frames = render_scene_frames(scene, config, np.random.default_rng(0))
+    except RendererUnavailableError as err:
+        pytest.skip(f"no OpenGL here: {err}")
+    assert frames.rgb.shape == (8, 24, 32, 3) and frames.rgb.dtype == np.uint8
+    assert frames.depth_mm.shape == (8, 24, 32) and frames.depth_mm.dtype == np.uint16
+    assert frames.label.dtype == np.uint8
+    assert set(np.unique(frames.label).tolist()) <= {0, category_id("bed")}
+    assert (frames.label == category_id("bed")).any()
+    # Inside a closed room every pixel hits a surface no farther than the room's diagonal.
+    assert frames.depth_mm.min() > 0 and frames.depth_mm.max() < 8000

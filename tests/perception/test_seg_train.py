@@ -90,7 +90,7 @@ def test_augmentation_keeps_shapes_and_only_known_labels(
     a_rgb, a_depth, a_label = augment_batch(rgb, depth, label, config, gen)
     assert a_rgb.shape == rgb.shape and a_depth.shape == depth.shape
     assert a_label.shape == label.shape and a_label.dtype == torch.long
-    assert 0.0 <= a_rgb.min() and a_rgb.max() <= 1.0
+    assert a_rgb.min() >= 0.0 and a_rgb.max() <= 1.0
     assert set(a_label.unique().tolist()) <= {0, 1, 5}
     assert not torch.equal(a_rgb, rgb)
 

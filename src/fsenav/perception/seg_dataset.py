@@ -32,7 +32,7 @@ import math
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -41,6 +41,9 @@ from numpy.typing import NDArray
 
 from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
+
+if TYPE_CHECKING:
+    from fsenav.sim.scene import Scene
 
 DATASET_FORMAT = "fsenav-segdata-1"
 FORWARD_STEP_M = 0.25
@@ -202,18 +205,31 @@ def labels_from_instances(
 
 
 def render_house_frames(config: SegDatasetConfig, house_seed: int) -> FrameBatch:
-    """Render ``config.frames_per_house`` labelled frames of the house ``house_seed``.
+    """Render ``config.frames_per_house`` labelled frames of the procedural house ``house_seed``.
 
     Poses come from a stream seeded by ``(config.seed, house_seed)``, so a shard is the same
     whichever order houses are rendered in.
     """
     from fsenav.sim.houses import generate_house
+
+    rng = np.random.default_rng([config.seed, house_seed])
+    return render_scene_frames(generate_house(house_seed), config, rng)
+
+
+def render_scene_frames(
+    scene: Scene, config: SegDatasetConfig, rng: np.random.Generator
+) -> FrameBatch:
+    """Render ``config.frames_per_house`` labelled frames of ``scene`` at poses drawn from ``rng``.
+
+    Args:
+        scene: any scene with navigable floor.
+        config: frame size, camera and pose mix.
+        rng: the random stream of the poses.
+    """
     from fsenav.sim.navigability import NavGrid, NavGridConfig
     from fsenav.sim.renderer import Renderer, RendererConfig
 
-    scene = generate_house(house_seed)
     nav = NavGrid.from_scene(scene, NavGridConfig())
-    rng = np.random.default_rng([config.seed, house_seed])
     poses = sample_poses(
         nav, rng, config.frames_per_house, config.walk_fraction, config.walk_length
     )
