@@ -1,0 +1,33 @@
+"""Depth + pose -> points -> per-cell counts; the semantic map and its local window (III.C)."""
+
+from fsenav.mapping.projection import (
+    FrameProjection,
+    MapInputError,
+    ProjectionConfig,
+    project_frame,
+)
+from fsenav.mapping.semantic_map import (
+    CURRENT_LOCATION_CHANNEL,
+    DEFAULT_CELL_M,
+    DEFAULT_VISION_RANGE_M,
+    VISITED_CHANNEL,
+    MapperConfig,
+    MapperConfigError,
+    SemanticMapper,
+    benchmark_mapper,
+)
+
+__all__ = [
+    "CURRENT_LOCATION_CHANNEL",
+    "DEFAULT_CELL_M",
+    "DEFAULT_VISION_RANGE_M",
+    "VISITED_CHANNEL",
+    "FrameProjection",
+    "MapInputError",
+    "MapperConfig",
+    "MapperConfigError",
+    "ProjectionConfig",
+    "SemanticMapper",
+    "benchmark_mapper",
+    "project_frame",
+]
