@@ -152,3 +152,181 @@ def cylinder(
             )
         )
     return SceneMesh.concatenate(caps)
+
+
+def quads_mesh(
+    quads: NDArray[np.floating],
+    normals: NDArray[np.floating],
+    colors: NDArray[np.floating],
+    colors2: NDArray[np.floating],
+    pattern: NDArray[np.floating],
+    instance_ids: NDArray[np.integer],
+) -> SceneMesh:
+    """Many flat quads with one appearance and instance id each, built in one vectorised pass.
+
+    Args:
+        quads: (Q, 4, 3) corners in metres; any winding: corners are reordered so that they run
+            counter-clockwise seen from the side ``normals`` points to.
+        normals: (Q, 3) unit outward normals.
+        colors: (Q, 3) base colours, linear RGB in [0, 1].
+        colors2: (Q, 3) second pattern colours.
+        pattern: (Q, 2) ``[Pattern kind, pattern scale in metres]``.
+        instance_ids: (Q,) instance id of each quad.
+    """
+    q = np.asarray(quads, np.float32).reshape(-1, 4, 3).copy()
+    nrm = np.asarray(normals, np.float32).reshape(-1, 3)
+    cross = np.cross(q[:, 1] - q[:, 0], q[:, 3] - q[:, 0])
+    flip = np.einsum("ij,ij->i", cross, nrm) < 0
+    q[flip] = q[flip][:, ::-1]
+    n_quads = len(q)
+    base = np.arange(n_quads, dtype=np.int32)[:, None] * 4
+    faces = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]], axis=1).reshape(-1, 3)
+
+    def per_vertex(a: NDArray[np.floating] | NDArray[np.integer], dtype: type) -> NDArray:
+        arr: NDArray = np.asarray(a, dtype)
+        return np.repeat(arr.reshape(n_quads, -1), 4, axis=0).reshape(n_quads * 4, -1)
+
+    return SceneMesh(
+        positions=q.reshape(-1, 3),
+        normals=per_vertex(nrm, np.float32),
+        colors=per_vertex(colors, np.float32),
+        colors2=per_vertex(colors2, np.float32),
+        pattern=per_vertex(pattern, np.float32),
+        instance_ids=per_vertex(instance_ids, np.int32).reshape(-1),
+        faces=faces.astype(np.int32),
+    )
+
+
+_CUBE_CORNERS = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)], np.float32)
+_CUBE_QUADS = np.array(list(_BOX_FACES.values()), np.int64)
+_CUBE_NORMALS = np.array(list(_BOX_FACES.keys()), np.float32)
+
+
+def boxes_mesh(
+    min_xyz: NDArray[np.floating],
+    max_xyz: NDArray[np.floating],
+    colors: NDArray[np.floating],
+    colors2: NDArray[np.floating],
+    pattern: NDArray[np.floating],
+    instance_ids: NDArray[np.integer],
+) -> SceneMesh:
+    """B axis-aligned boxes in one vectorised pass (the batch form of :func:`box`).
+
+    Args:
+        min_xyz: (B, 3) lower corners, metres.
+        max_xyz: (B, 3) upper corners, metres; every extent must be positive.
+        colors: (B, 3) base colours; colors2: (B, 3) second colours.
+        pattern: (B, 2) ``[Pattern kind, scale m]``; instance_ids: (B,).
+    """
+    lo = np.asarray(min_xyz, np.float32).reshape(-1, 3)
+    hi = np.asarray(max_xyz, np.float32).reshape(-1, 3)
+    if np.any(hi <= lo):
+        raise ValueError("boxes_mesh: a box has non-positive extent")
+    corners = lo[:, None, :] + _CUBE_CORNERS[None] * (hi - lo)[:, None, :]  # (B, 8, 3)
+    quads = corners[:, _CUBE_QUADS]  # (B, 6, 4, 3)
+    n_boxes = len(lo)
+
+    def per_face(a: NDArray[np.floating] | NDArray[np.integer]) -> NDArray:
+        arr = np.asarray(a)
+        return np.repeat(arr.reshape(n_boxes, -1), 6, axis=0)
+
+    return quads_mesh(
+        quads.reshape(-1, 4, 3),
+        np.tile(_CUBE_NORMALS, (n_boxes, 1)),
+        per_face(colors),
+        per_face(colors2),
+        per_face(pattern),
+        per_face(instance_ids).reshape(-1),
+    )
+
+
+def cylinders_mesh(
+    center_xz: NDArray[np.floating],
+    radius_m: NDArray[np.floating],
+    y_range: NDArray[np.floating],
+    colors: NDArray[np.floating],
+    colors2: NDArray[np.floating],
+    pattern: NDArray[np.floating],
+    instance_ids: NDArray[np.integer],
+    segments: int = 12,
+) -> SceneMesh:
+    """C vertical cylinders in one vectorised pass (the batch form of :func:`cylinder`).
+
+    With ``segments`` a multiple of 4 the polygon touches its axis-aligned bounding square, so a
+    cylinder's bounding box is exactly ``center -/+ radius``.
+
+    Args:
+        center_xz: (C, 2) axis positions, metres.
+        radius_m: (C,) radii, metres.
+        y_range: (C, 2) ``[y_min, y_max]``, metres.
+        colors, colors2: (C, 3); pattern: (C, 2); instance_ids: (C,).
+        segments: sides per cylinder.
+    """
+    cxz = np.asarray(center_xz, np.float64).reshape(-1, 2)
+    r = np.asarray(radius_m, np.float64).reshape(-1)
+    yr = np.asarray(y_range, np.float64).reshape(-1, 2)
+    if np.any(r <= 0) or np.any(yr[:, 1] <= yr[:, 0]):
+        raise ValueError("cylinders_mesh needs positive radii and heights")
+    n_cyl, s = len(cxz), segments
+    ang = np.linspace(0.0, 2.0 * np.pi, s + 1)
+    xs = cxz[:, :1] + r[:, None] * np.cos(ang)[None]  # (C, S+1)
+    zs = cxz[:, 1:] + r[:, None] * np.sin(ang)[None]
+    p_bot = np.stack([xs, np.broadcast_to(yr[:, :1], xs.shape), zs], axis=-1)  # (C, S+1, 3)
+    p_top = np.stack([xs, np.broadcast_to(yr[:, 1:], xs.shape), zs], axis=-1)
+    side = np.stack([p_bot[:, :-1], p_bot[:, 1:], p_top[:, 1:], p_top[:, :-1]], axis=2)
+    mid = 0.5 * (ang[:-1] + ang[1:])
+    side_n = np.stack([np.cos(mid), np.zeros(s), np.sin(mid)], axis=1)
+
+    def rep(a: NDArray[np.floating] | NDArray[np.integer], k: int) -> NDArray:
+        arr = np.asarray(a)
+        return np.repeat(arr.reshape(n_cyl, -1), k, axis=0)
+
+    sides = quads_mesh(
+        side.reshape(-1, 4, 3),
+        np.tile(side_n, (n_cyl, 1)),
+        rep(colors, s),
+        rep(colors2, s),
+        rep(pattern, s),
+        rep(instance_ids, s).reshape(-1),
+    )
+    # Caps: per cylinder and cap, one centre vertex then S rim vertices; a fan of S triangles.
+    # Angle grows from +x towards +z, which is clockwise seen from above (+y), so the top fan
+    # runs (centre, next, this) and the bottom fan (centre, this, next).
+    centre_top = np.stack([cxz[:, 0], yr[:, 1], cxz[:, 1]], axis=-1)[:, None]
+    centre_bot = np.stack([cxz[:, 0], yr[:, 0], cxz[:, 1]], axis=-1)[:, None]
+    cap_pos = np.concatenate(
+        [
+            np.concatenate([centre_top, p_top[:, :-1]], axis=1),
+            np.concatenate([centre_bot, p_bot[:, :-1]], axis=1),
+        ],
+        axis=0,
+    )  # (2C, S+1, 3): tops first, then bottoms
+    i = np.arange(s, dtype=np.int32)
+    j = (i + 1) % s
+    fan_top = np.stack([np.zeros(s, np.int32), j + 1, i + 1], axis=1)
+    fan_bot = fan_top[:, [0, 2, 1]]
+    offsets = np.arange(2 * n_cyl, dtype=np.int32)[:, None, None] * (s + 1)
+    fans = np.concatenate(
+        [np.broadcast_to(fan_top, (n_cyl, s, 3)), np.broadcast_to(fan_bot, (n_cyl, s, 3))]
+    )
+    cap_normals = np.concatenate(
+        [
+            np.tile([0.0, 1.0, 0.0], (n_cyl * (s + 1), 1)),
+            np.tile([0.0, -1.0, 0.0], (n_cyl * (s + 1), 1)),
+        ]
+    )
+
+    def cap_attr(a: NDArray[np.floating] | NDArray[np.integer]) -> NDArray:
+        arr = rep(a, s + 1)
+        return np.concatenate([arr, arr])
+
+    caps = SceneMesh(
+        positions=cap_pos.reshape(-1, 3).astype(np.float32),
+        normals=cap_normals.astype(np.float32),
+        colors=cap_attr(colors).astype(np.float32),
+        colors2=cap_attr(colors2).astype(np.float32),
+        pattern=cap_attr(pattern).astype(np.float32),
+        instance_ids=cap_attr(instance_ids).reshape(-1).astype(np.int32),
+        faces=(fans + offsets).reshape(-1, 3).astype(np.int32),
+    )
+    return SceneMesh.concatenate([sides, caps])

@@ -149,13 +149,18 @@ class Door:
 
 @dataclass(frozen=True)
 class ObjectInstance:
-    """One semantic object: its category, room and world-aligned bounding box (metres)."""
+    """One semantic object: its category, room and world-aligned bounding box (metres).
+
+    ``front_xz`` is the unit ground-plane vector ``(x, z)`` the object's front faces (a tv's
+    screen normal, the side one sits on); ``None`` when unknown (e.g. an imported scene).
+    """
 
     instance_id: int
     category: str
     room_id: int
     bbox_min: tuple[float, float, float]
     bbox_max: tuple[float, float, float]
+    front_xz: tuple[float, float] | None = None
 
     @property
     def center(self) -> tuple[float, float, float]:

@@ -1,0 +1,563 @@
+"""Procedural houses: footprint, typed rooms, walls with doorways, floors, ceilings, furniture.
+
+:func:`generate_house` is the entry point. For one seed it is deterministic: every random
+choice comes from one ``np.random.default_rng(seed)``, in a fixed order.
+
+Layout (world frame: x right, y up, z backwards; metres; floor at ``y = 0``):
+
+1. Footprint: a rectangle or an L (a rectangle less one corner) of 60-250 m2, snapped to a
+   0.1 m grid.
+2. Cells: the footprint is cut into 4-12 axis-aligned rectangles by binary space partition,
+   each side at least :attr:`HouseConfig.min_room_side_m`. Walls run centred on the cell
+   boundaries, :attr:`HouseConfig.wall_thickness_m` thick; a room is its cell shrunk by half a
+   wall on every side (:class:`~fsenav.sim.scene.Room` holds that inner rectangle).
+3. Room types: living room (largest), kitchen, bedroom and bathroom always; further bedrooms,
+   bathrooms, dining room, office, hallway, storage by chance, matched to cells by size.
+4. Doorways: a random spanning tree over the graph of cells that share a wall long enough for a
+   door (bathrooms and storage preferably leaves), plus some extra doors. So all rooms connect.
+5. Structure mesh (instance id 0): per-room floor, ceiling and the four inner wall faces with
+   the doorway openings cut out, door jambs, lintels and thresholds, and the outer walls.
+6. Furniture by room-type rules (:mod:`fsenav.sim.placement`), instance ids 1..N.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fsenav.core.categories import canonical_category
+from fsenav.sim.furniture import models_mesh
+from fsenav.sim.materials import floor_look, sample_lighting, sample_look, wall_look
+from fsenav.sim.placement import PlacementConfig, door_side, furnish_house
+from fsenav.sim.primitives import Appearance, quads_mesh
+from fsenav.sim.scene import STRUCTURE_INSTANCE_ID, Door, ObjectInstance, Room, Scene, SceneMesh
+
+Rect = tuple[float, float, float, float]  # (x0, z0, x1, z1), metres
+
+
+@dataclass(frozen=True)
+class HouseConfig:
+    """Ranges and constants of the house generator (metres, m2; ranges are inclusive)."""
+
+    area_m2: tuple[float, float] = (60.0, 250.0)
+    """Footprint area range (outer cell area, walls included)."""
+    rooms: tuple[int, int] = (4, 12)
+    """Room count range."""
+    mean_room_area_m2: tuple[float, float] = (15.0, 22.0)
+    """Range of the average room size that sets the room count for an area."""
+    wall_height_m: tuple[float, float] = (2.4, 3.0)
+    """Ceiling height range (one height per house)."""
+    door_width_m: tuple[float, float] = (0.8, 1.0)
+    """Doorway opening width range."""
+    door_height_m: tuple[float, float] = (2.0, 2.1)
+    """Doorway opening height range (the lintel's underside)."""
+    wall_thickness_m: float = 0.1
+    """Thickness of every wall, centred on the cell boundaries."""
+    min_room_side_m: float = 2.4
+    """Smallest cell side the partition may produce."""
+    grid_m: float = 0.1
+    """Snap of footprint and partition coordinates."""
+    l_shape_prob: float = 0.4
+    """Probability of an L-shaped footprint instead of a rectangle."""
+    extra_door_prob: float = 0.3
+    """Probability that a wall shared by two rooms off the spanning tree gets a door."""
+    max_layout_tries: int = 100
+    """Layouts drawn before giving up (one that fails a check is redrawn)."""
+    placement: PlacementConfig = field(default_factory=PlacementConfig)
+    """Furnishing clearances and counts."""
+
+
+class HouseGenerationError(RuntimeError):
+    """No valid layout was found within :attr:`HouseConfig.max_layout_tries` (a config bug)."""
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Rooms and doorways of a house before any geometry is built."""
+
+    cells: tuple[Rect, ...]
+    rooms: tuple[Room, ...]
+    doors: tuple[Door, ...]
+
+
+def generate_house(
+    seed: int, config: HouseConfig = HouseConfig(), scene_id: str | None = None
+) -> Scene:
+    """Generate one furnished house.
+
+    Args:
+        seed: the seed of the house's only random generator; the same seed gives the same house.
+        config: ranges and clearances.
+        scene_id: the scene's name; ``f"house_{seed:06d}"`` by default.
+
+    Returns:
+        A :class:`Scene` with structure (instance 0) and objects (instances 1..N), rooms, doors,
+        lighting, ``wall_height_m`` and ``seed``.
+    """
+    rng = np.random.default_rng(seed)
+    wall_h = _round(float(rng.uniform(*config.wall_height_m)))
+    door_h = _round(float(rng.uniform(*config.door_height_m)))
+    layout = make_layout(rng, config)
+    structure = structure_mesh(layout, rng, config, wall_h, door_h)
+    placed = furnish_house(layout.rooms, layout.doors, rng, config.placement)
+    ids = list(range(1, len(placed) + 1))
+    objects = []
+    for iid, p in zip(ids, placed, strict=True):
+        lo, hi = p.model.bbox
+        objects.append(
+            ObjectInstance(
+                instance_id=iid,
+                category=canonical_category(p.category),
+                room_id=p.room_id,
+                bbox_min=lo,
+                bbox_max=hi,
+                front_xz=p.model.front_xz,
+            )
+        )
+    mesh = SceneMesh.concatenate([structure, models_mesh([p.model for p in placed], ids)])
+    return Scene(
+        scene_id=scene_id if scene_id is not None else f"house_{seed:06d}",
+        mesh=mesh,
+        rooms=layout.rooms,
+        doors=layout.doors,
+        objects=tuple(objects),
+        lighting=sample_lighting(rng),
+        wall_height_m=wall_h,
+        seed=seed,
+    )
+
+
+def _round(v: float) -> float:
+    return round(v, 4)
+
+
+# --------------------------------------------------------------------------------------------
+# Layout
+# --------------------------------------------------------------------------------------------
+
+
+def make_layout(rng: np.random.Generator, cfg: HouseConfig) -> Layout:
+    """Draw footprints and partitions until one gives a valid, connected layout."""
+    for _ in range(cfg.max_layout_tries):
+        area = float(rng.uniform(cfg.area_m2[0] + 1.0, cfg.area_m2[1] - 2.0))
+        n_rooms = int(np.clip(round(area / rng.uniform(*cfg.mean_room_area_m2)), *cfg.rooms))
+        parts = _footprint(rng, area, cfg)
+        if parts is None:
+            continue
+        cells = _partition(rng, parts, n_rooms, cfg)
+        total = sum((c[2] - c[0]) * (c[3] - c[1]) for c in cells)
+        if not (cfg.rooms[0] <= len(cells) <= cfg.rooms[1]) or not (
+            cfg.area_m2[0] <= total <= cfg.area_m2[1]
+        ):
+            continue
+        edges = _adjacency(cells, cfg)
+        if not _connected(len(cells), [(a, b) for a, b, *_ in edges]):
+            continue
+        types = _room_types(rng, cells, edges)
+        doors = _doors(rng, cells, types, edges, cfg)
+        rooms = tuple(
+            Room(i, types[i], _inner(c, cfg)[:2], _inner(c, cfg)[2:]) for i, c in enumerate(cells)
+        )
+        return Layout(tuple(cells), rooms, doors)
+    raise HouseGenerationError(
+        f"no valid layout in {cfg.max_layout_tries} tries; check HouseConfig ranges"
+    )
+
+
+def _snap(v: float, grid: float) -> float:
+    return round(round(v / grid) * grid, 6)
+
+
+def _footprint(rng: np.random.Generator, area: float, cfg: HouseConfig) -> list[Rect] | None:
+    """The footprint as one or two rectangles (an L), origin-centred, on the snap grid."""
+    g, m = cfg.grid_m, cfg.min_room_side_m
+    aspect = float(rng.uniform(1.0, 1.7))
+    if rng.random() >= cfg.l_shape_prob:
+        w = _snap(np.sqrt(area * aspect), g)
+        d = _snap(area / w, g)
+        rects = [(0.0, 0.0, w, d)]
+    else:
+        fw, fd = float(rng.uniform(0.3, 0.5)), float(rng.uniform(0.3, 0.5))
+        full = area / (1.0 - fw * fd)
+        w, d = _snap(np.sqrt(full * aspect), g), 0.0
+        d = _snap(full / w, g)
+        cut_x, cut_z = _snap(w * (1 - fw), g), _snap(d * (1 - fd), g)
+        rects = [(0.0, 0.0, w, cut_z), (0.0, cut_z, cut_x, d)]
+        if rng.random() < 0.5:  # mirror in x
+            rects = [(w - r[2], r[1], w - r[0], r[3]) for r in rects]
+        if rng.random() < 0.5:  # mirror in z
+            rects = [(r[0], d - r[3], r[2], d - r[1]) for r in rects]
+    if any(min(r[2] - r[0], r[3] - r[1]) < m for r in rects):
+        return None
+    cx, cz = _snap(w / 2, g), _snap(d / 2, g)
+    return [
+        (_snap(r[0] - cx, g), _snap(r[1] - cz, g), _snap(r[2] - cx, g), _snap(r[3] - cz, g))
+        for r in rects
+    ]
+
+
+def _partition(
+    rng: np.random.Generator, parts: list[Rect], n_rooms: int, cfg: HouseConfig
+) -> list[Rect]:
+    """Binary space partition of the footprint rectangles into up to ``n_rooms`` cells."""
+    cells = list(parts)
+    m, g = cfg.min_room_side_m, cfg.grid_m
+    while len(cells) < n_rooms:
+        sizes = np.array([(c[2] - c[0], c[3] - c[1]) for c in cells])
+        splittable = sizes.max(axis=1) >= 2 * m
+        if not splittable.any():
+            break
+        weight = np.where(splittable, (sizes[:, 0] * sizes[:, 1]) ** 1.5, 0.0)
+        i = int(rng.choice(len(cells), p=weight / weight.sum()))
+        x0, z0, x1, z1 = cells[i]
+        along_x = (x1 - x0) >= (z1 - z0)
+        if min(x1 - x0, z1 - z0) >= 2 * m and rng.random() < 0.25:
+            along_x = not along_x
+        lo, hi = (x0, x1) if along_x else (z0, z1)
+        cut = _snap(lo + (hi - lo) * float(rng.uniform(0.3, 0.7)), g)
+        cut = min(max(cut, _snap(lo + m, g)), _snap(hi - m, g))
+        if cut - lo < m - 1e-9 or hi - cut < m - 1e-9:
+            cut = _snap((lo + hi) / 2, g)
+        a, b = (
+            ((x0, z0, cut, z1), (cut, z0, x1, z1))
+            if along_x
+            else ((x0, z0, x1, cut), (x0, cut, x1, z1))
+        )
+        cells[i : i + 1] = [a, b]
+    return cells
+
+
+Edge = tuple[int, int, str, float, float, float]  # a, b, door axis, wall coordinate, overlap lo, hi
+
+
+def _adjacency(cells: list[Rect], cfg: HouseConfig) -> list[Edge]:
+    """Pairs of cells sharing a wall stretch long enough for the widest door with margins."""
+    need = cfg.door_width_m[1] + cfg.wall_thickness_m + 0.4
+    edges: list[Edge] = []
+    for a in range(len(cells)):
+        for b in range(a + 1, len(cells)):
+            ca, cb = cells[a], cells[b]
+            for axis, k in (("z", 0), ("x", 1)):
+                # axis "z": shared line x = const (opening spans z); "x": z = const.
+                lo_i, hi_i = (1, 3) if k == 0 else (0, 2)
+                line = next(
+                    (v for v, w in ((ca[k + 2], cb[k]), (cb[k + 2], ca[k])) if abs(v - w) < 1e-6),
+                    None,
+                )
+                if line is None:
+                    continue
+                o0, o1 = max(ca[lo_i], cb[lo_i]), min(ca[hi_i], cb[hi_i])
+                if o1 - o0 >= need:
+                    edges.append((a, b, axis, line, o0, o1))
+    return edges
+
+
+def _connected(n: int, pairs: list[tuple[int, int]]) -> bool:
+    parent = list(range(n))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in pairs:
+        parent[find(a)] = find(b)
+    return len({find(i) for i in range(n)}) == 1
+
+
+_SIZE_RANK = {
+    "living_room": 1.0,
+    "dining_room": 0.72,
+    "bedroom": 0.62,
+    "kitchen": 0.58,
+    "office": 0.45,
+    "bathroom": 0.2,
+    "storage": 0.1,
+}
+_EXTRAS = (
+    ("bedroom", 3.0, 3),
+    ("bathroom", 1.2, 2),
+    ("dining_room", 1.5, 1),
+    ("office", 1.2, 1),
+    ("hallway", 1.0, 1),
+    ("storage", 0.8, 1),
+)
+
+
+def _type_list(rng: np.random.Generator, n: int) -> list[str]:
+    """Room types of a house of ``n`` rooms: the four essentials, then weighted extras."""
+    types = ["living_room", "kitchen", "bedroom", "bathroom"]
+    counts = {name: 0 for name, _, _ in _EXTRAS}
+    while len(types) < n:
+        avail = [(name, w) for name, w, cap in _EXTRAS if counts[name] < cap]
+        if not avail:
+            avail = [("bedroom", 1.0)]
+        p = np.array([w for _, w in avail])
+        name = avail[int(rng.choice(len(avail), p=p / p.sum()))][0]
+        counts[name] = counts.get(name, 0) + 1
+        types.append(name)
+    return types
+
+
+def _room_types(rng: np.random.Generator, cells: list[Rect], edges: list[Edge]) -> list[str]:
+    """Match types to cells: a hallway takes the best-connected cell, the rest go by size."""
+    types = _type_list(rng, len(cells))
+    out = [""] * len(cells)
+    area = np.array([(c[2] - c[0]) * (c[3] - c[1]) for c in cells])
+    free = list(range(len(cells)))
+    if "hallway" in types:
+        degree = np.zeros(len(cells))
+        for a, b, *_ in edges:
+            degree[a] += 1
+            degree[b] += 1
+        biggest = int(np.argmax(area))
+        hall = max((i for i in free if i != biggest), key=lambda i: (degree[i], -area[i]))
+        out[hall] = "hallway"
+        free.remove(hall)
+        types.remove("hallway")
+    ranked = sorted(types, key=lambda t: -(_SIZE_RANK[t] + rng.uniform(-0.08, 0.08)))
+    by_area = sorted(free, key=lambda i: -area[i])
+    for i, t in zip(by_area, ranked, strict=True):
+        out[i] = t
+    return out
+
+
+_LEAF_TYPES = ("bathroom", "storage")
+
+
+def _doors(
+    rng: np.random.Generator,
+    cells: list[Rect],
+    types: list[str],
+    edges: list[Edge],
+    cfg: HouseConfig,
+) -> tuple[Door, ...]:
+    """Spanning tree (random Kruskal, bathrooms/storage as leaves where possible) + extras."""
+    weight = []
+    for a, b, *_ in edges:
+        w = float(rng.random())
+        w += sum(1.5 for i in (a, b) if types[i] in _LEAF_TYPES)
+        w -= sum(0.5 for i in (a, b) if types[i] in ("hallway", "living_room"))
+        weight.append(w)
+    parent = list(range(len(cells)))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    chosen: list[Edge] = []
+    for e in sorted(range(len(edges)), key=lambda j: weight[j]):
+        a, b = edges[e][0], edges[e][1]
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[ra] = rb
+            chosen.append(edges[e])
+        elif (
+            not any(types[i] in _LEAF_TYPES for i in (a, b)) and rng.random() < cfg.extra_door_prob
+        ):
+            chosen.append(edges[e])
+    return tuple(_door_on(rng, e, cfg) for e in sorted(chosen))
+
+
+def _door_on(rng: np.random.Generator, edge: Edge, cfg: HouseConfig) -> Door:
+    a, b, axis, line, o0, o1 = edge
+    width = _round(float(rng.uniform(*cfg.door_width_m)))
+    margin = cfg.wall_thickness_m / 2 + 0.15 + width / 2
+    lo, hi = o0 + margin, o1 - margin
+    if rng.random() < 0.5:  # near one end of the wall, as most doors are
+        c = lo if rng.random() < 0.5 else hi
+        c += float(rng.uniform(-0.1, 0.1)) if lo < hi else 0.0
+        c = min(max(c, lo), hi)
+    else:
+        c = float(rng.uniform(lo, hi))
+    c = _round(c)
+    center = (_round(line), c) if axis == "z" else (c, _round(line))
+    return Door(room_a=a, room_b=b, center_xz=center, width_m=width, axis=axis)
+
+
+def _inner(cell: Rect, cfg: HouseConfig) -> tuple[float, float, float, float]:
+    h = cfg.wall_thickness_m / 2
+    return (_round(cell[0] + h), _round(cell[1] + h), _round(cell[2] - h), _round(cell[3] - h))
+
+
+# --------------------------------------------------------------------------------------------
+# Structure geometry
+# --------------------------------------------------------------------------------------------
+
+
+class _Quads:
+    """Collects vertical/horizontal quads with their appearance, then meshes them at once."""
+
+    def __init__(self) -> None:
+        self.corners: list[NDArray[np.float64]] = []
+        self.normals: list[tuple[float, float, float]] = []
+        self.looks: list[Appearance] = []
+
+    def add(
+        self,
+        corners: list[tuple[float, float, float]],
+        normal: tuple[float, float, float],
+        look: Appearance,
+    ) -> None:
+        self.corners.append(np.asarray(corners, np.float64))
+        self.normals.append(normal)
+        self.looks.append(look)
+
+    def horizontal(self, rect: Rect, y: float, up: bool, look: Appearance) -> None:
+        """A floor (``up``) or ceiling quad over ``rect`` at height ``y``."""
+        x0, z0, x1, z1 = rect
+        self.add(
+            [(x0, y, z0), (x1, y, z0), (x1, y, z1), (x0, y, z1)],
+            (0.0, 1.0 if up else -1.0, 0.0),
+            look,
+        )
+
+    def vertical(
+        self,
+        axis: str,
+        coord: float,
+        span: tuple[float, float],
+        ys: tuple[float, float],
+        sign: float,
+        look: Appearance,
+    ) -> None:
+        """A wall quad in the plane ``x = coord`` (axis "x") or ``z = coord`` (axis "z").
+
+        ``span`` is the range along the other ground axis, ``ys`` the height range and ``sign``
+        the direction of the normal along ``axis``.
+        """
+        (a, b), (y0, y1) = span, ys
+        if b - a <= 1e-6 or y1 - y0 <= 1e-6:
+            return
+        if axis == "x":
+            pts = [(coord, y0, a), (coord, y0, b), (coord, y1, b), (coord, y1, a)]
+            normal = (sign, 0.0, 0.0)
+        else:
+            pts = [(a, y0, coord), (b, y0, coord), (b, y1, coord), (a, y1, coord)]
+            normal = (0.0, 0.0, sign)
+        self.add(pts, normal, look)
+
+    def mesh(self) -> SceneMesh:
+        n = len(self.looks)
+        c1 = np.array([lk.color for lk in self.looks], np.float32)
+        c2 = np.array([lk.color2 or lk.color for lk in self.looks], np.float32)
+        pat = np.array([[float(lk.pattern), lk.pattern_scale_m] for lk in self.looks], np.float32)
+        return quads_mesh(
+            np.stack(self.corners),
+            np.array(self.normals),
+            c1,
+            c2,
+            pat,
+            np.full(n, STRUCTURE_INSTANCE_ID),
+        )
+
+
+def structure_mesh(
+    layout: Layout, rng: np.random.Generator, cfg: HouseConfig, wall_h: float, door_h: float
+) -> SceneMesh:
+    """Floors, ceilings, inner wall faces with openings, door reveals and outer walls."""
+    q = _Quads()
+    ceiling = sample_look(rng, "ceiling")
+    frame = sample_look(rng, "frame") if rng.random() < 0.6 else sample_look(rng, "wood")
+    floors = []
+    for room in layout.rooms:
+        floors.append(floor_look(rng, room.room_type))
+        rect = (room.min_xz[0], room.min_xz[1], room.max_xz[0], room.max_xz[1])
+        q.horizontal(rect, 0.0, True, floors[-1])
+        q.horizontal(rect, wall_h, False, ceiling)
+        _room_walls(q, room, layout.doors, wall_look(rng, room.room_type), wall_h, door_h)
+    for door in layout.doors:
+        _door_reveal(q, door, cfg.wall_thickness_m, door_h, floors[door.room_a], frame)
+    outer = sample_look(rng, "wall_plaster")
+    for axis, coord, span, sign in _outer_walls(list(layout.cells), cfg.wall_thickness_m):
+        q.vertical(axis, coord, span, (0.0, wall_h), sign, outer)
+    return q.mesh()
+
+
+def _room_walls(
+    q: _Quads, room: Room, doors: tuple[Door, ...], look: Appearance, wall_h: float, door_h: float
+) -> None:
+    """The four inner faces of a room, solid except for doorway openings."""
+    x0, z0 = room.min_xz
+    x1, z1 = room.max_xz
+    # side: (plane axis, plane coordinate, span along the wall, inward normal sign)
+    sides = {
+        0: ("z", z0, (x0, x1), 1.0),
+        1: ("x", x1, (z0, z1), -1.0),
+        2: ("z", z1, (x0, x1), -1.0),
+        3: ("x", x0, (z0, z1), 1.0),
+    }
+    openings: dict[int, list[tuple[float, float]]] = {s: [] for s in sides}
+    for d in doors:
+        if room.room_id in (d.room_a, d.room_b):
+            c = d.center_xz[0] if d.axis == "x" else d.center_xz[1]
+            openings[door_side(room, d)].append((c - d.width_m / 2, c + d.width_m / 2))
+    for s, (axis, coord, (a, b), sign) in sides.items():
+        cursor = a
+        for lo, hi in sorted(openings[s]):
+            q.vertical(axis, coord, (cursor, lo), (0.0, wall_h), sign, look)
+            q.vertical(axis, coord, (lo, hi), (door_h, wall_h), sign, look)
+            cursor = hi
+        q.vertical(axis, coord, (cursor, b), (0.0, wall_h), sign, look)
+
+
+def _door_reveal(
+    q: _Quads, door: Door, t: float, door_h: float, floor: Appearance, frame: Appearance
+) -> None:
+    """Jambs, lintel underside and threshold inside the wall's thickness at a doorway."""
+    cx, cz = door.center_xz
+    half = door.width_m / 2
+    if door.axis == "x":  # wall along x at z = cz; opening spans x
+        across = (cz - t / 2, cz + t / 2)
+        q.vertical("x", cx - half, across, (0.0, door_h), 1.0, frame)
+        q.vertical("x", cx + half, across, (0.0, door_h), -1.0, frame)
+        rect = (cx - half, across[0], cx + half, across[1])
+    else:  # wall along z at x = cx; opening spans z
+        across = (cx - t / 2, cx + t / 2)
+        q.vertical("z", cz - half, across, (0.0, door_h), 1.0, frame)
+        q.vertical("z", cz + half, across, (0.0, door_h), -1.0, frame)
+        rect = (across[0], cz - half, across[1], cz + half)
+    q.horizontal(rect, 0.0, True, floor)
+    q.horizontal(rect, door_h, False, frame)
+
+
+def _subtract(
+    span: tuple[float, float], cuts: list[tuple[float, float]]
+) -> list[tuple[float, float]]:
+    out, cursor = [], span[0]
+    for lo, hi in sorted(cuts):
+        if lo > cursor + 1e-6:
+            out.append((cursor, min(lo, span[1])))
+        cursor = max(cursor, hi)
+    if span[1] > cursor + 1e-6:
+        out.append((cursor, span[1]))
+    return out
+
+
+def _outer_walls(
+    cells: list[Rect], t: float
+) -> list[tuple[str, float, tuple[float, float], float]]:
+    """Outward faces of the footprint outline, half a wall outside the cell boundaries."""
+    out = []
+    # (side index of the cell: coordinate index, span indices, outward sign, plane axis)
+    specs = (
+        (0, (1, 3), -1.0, "x"),
+        (2, (1, 3), 1.0, "x"),
+        (1, (0, 2), -1.0, "z"),
+        (3, (0, 2), 1.0, "z"),
+    )
+    for i, c in enumerate(cells):
+        for k, (s0, s1), sign, axis in specs:
+            opposite = k + 2 if k < 2 else k - 2
+            cuts = [
+                (max(c[s0], o[s0]), min(c[s1], o[s1]))
+                for j, o in enumerate(cells)
+                if j != i and abs(o[opposite] - c[k]) < 1e-6
+            ]
+            for lo, hi in _subtract((c[s0], c[s1]), [cut for cut in cuts if cut[1] > cut[0]]):
+                out.append((axis, c[k] + sign * t / 2, (lo - t / 2, hi + t / 2), sign))
+    return out
