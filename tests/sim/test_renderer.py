@@ -20,6 +20,7 @@ from fsenav.sim.renderer import (
     Renderer,
     RendererConfig,
     RendererUnavailableError,
+    benchmark_poses,
     benchmark_render,
     synthetic_benchmark_scene,
 )
@@ -157,6 +158,21 @@ def test_same_scene_and_pose_give_identical_frames(renderer: Renderer) -> None:
         np.testing.assert_array_equal(a.rgb, x.rgb)
         np.testing.assert_array_equal(a.depth_m, x.depth_m)
         np.testing.assert_array_equal(a.instance_id, x.instance_id)
+
+
+def test_frustum_culling_changes_nothing_in_the_image() -> None:
+    """Drawing only the chunks that meet the view gives the same frames as drawing all."""
+    scene = synthetic_benchmark_scene(seed=2, rooms_per_side=2)
+    culled_cfg = RendererConfig(width_px=W, height_px=H)
+    full_cfg = RendererConfig(width_px=W, height_px=H, frustum_culling=False)
+    with Renderer(culled_cfg) as culled, Renderer(full_cfg) as full:
+        culled.load_scene(scene)
+        full.load_scene(scene)
+        for position, heading in benchmark_poses(scene, 12, seed=5):
+            a, b = culled.render(position, heading), full.render(position, heading)
+            np.testing.assert_array_equal(a.depth_m, b.depth_m)
+            np.testing.assert_array_equal(a.instance_id, b.instance_id)
+            np.testing.assert_array_equal(a.rgb, b.rgb)
 
 
 def test_load_scene_replaces_the_previous_one(renderer: Renderer) -> None:

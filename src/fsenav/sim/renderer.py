@@ -19,7 +19,10 @@ projection flips ``y`` so OpenGL's bottom-up read-back needs no copy.
 
 Speed notes: llvmpipe uses one rasteriser thread per CPU core by default; the ``LP_NUM_THREADS``
 environment variable (set before the first context is made) changes that. This module never
-sets it. Create renderers inside worker processes, never before a ``fork``.
+sets it. On a 2-core machine (26k triangles) one thread renders 160x120 as fast as two (~450
+frames/s) and 640x480 at ~80 instead of ~115 frames/s, so processes that render in parallel
+(one env per core) do best with ``LP_NUM_THREADS=1``. Create renderers inside worker
+processes, never before a ``fork``.
 """
 
 from __future__ import annotations
@@ -66,6 +69,8 @@ class RendererConfig:
     """Far clipping distance along the optical axis, metres; farther surfaces read as depth 0."""
     cull_back_faces: bool = True
     """Skip triangles seen from behind (meshes are counter-clockwise seen from outside)."""
+    frustum_culling: bool = True
+    """Skip 2 m ground-plane chunks of the mesh that lie outside the view (same image, faster)."""
 
     def __post_init__(self) -> None:
         if self.width_px < 1 or self.height_px < 1:
@@ -395,9 +400,15 @@ class Renderer:
                 self._set_uniform("u_forward", camera_axes(heading_rad)[2])
                 self._ctx.enable_only(self._ctx.DEPTH_TEST | self._cull_flag())
                 self._ctx.front_face = "cw"  # the y flip in the projection mirrors the winding
-                for first, count in self._chunks.visible_ranges(view_proj):
+                for first, count in self._draw_ranges(view_proj):
                     self._vao.render(vertices=3 * count, first=3 * first)
             return self._read_back()
+
+    def _draw_ranges(self, view_proj: NDArray[np.float64]) -> list[tuple[int, int]]:
+        assert self._chunks is not None
+        if self._config.frustum_culling:
+            return self._chunks.visible_ranges(view_proj)
+        return [(0, len(self._chunks.faces))]
 
     def _cull_flag(self) -> int:
         return int(self._ctx.CULL_FACE) if self._config.cull_back_faces else 0
