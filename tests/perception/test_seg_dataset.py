@@ -68,7 +68,7 @@ def test_shard_round_trip(tmp_path: Path, synthetic_frames: Callable[..., FrameB
     for name in ("rgb", "depth_mm", "label", "position_xyz", "heading_rad"):
         np.testing.assert_array_equal(getattr(back, name), getattr(frames, name))
         assert getattr(back, name).dtype == getattr(frames, name).dtype
-    assert [p.name for p in tmp_path.iterdir()] == ["shard_000007.npz"]
+    assert [p.name for p in tmp_path.iterdir()] == ["shard_0000007.npz"]
 
 
 def test_a_folder_resumes_only_with_the_same_settings(tmp_path: Path) -> None:
@@ -125,3 +125,17 @@ def test_rendered_frames_are_labelled_with_the_visible_objects_category() -> Non
     assert (frames.label == category_id("bed")).any()
     # Inside a closed room every pixel hits a surface no farther than the room's diagonal.
     assert frames.depth_mm.min() > 0 and frames.depth_mm.max() < 8000
+
+
+def test_object_views_face_an_object_from_a_useful_distance() -> None:
+    """Object views stand 0.8-3.5 m from the object and face it to within 20 degrees."""
+    nav = CorridorNav()
+    centre = np.array([[0.5, 0.0]])
+    poses = sample_poses(nav, np.random.default_rng(1), 10, 0.0, 1, 1.0, centre)
+    assert len(poses) == 10
+    for pos, heading in poses:
+        dx, dz = centre[0, 0] - pos[0], centre[0, 1] - pos[2]
+        assert 0.8 <= math.hypot(dx, dz) <= 3.5
+        facing = (-math.sin(heading), -math.cos(heading))
+        cos_angle = (facing[0] * dx + facing[1] * dz) / math.hypot(dx, dz)
+        assert cos_angle >= math.cos(math.radians(20.0)) - 1e-9

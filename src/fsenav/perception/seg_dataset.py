@@ -1,17 +1,18 @@
 """Frames with ground-truth labels for training and evaluating the segmenter.
 
 Rendering (:func:`render_house_frames`): for one procedural house, views from the agent's
-camera at poses drawn two ways, half each by default: independent random poses (a uniformly
-random navigable position and heading) and short episode-like walks (from a random navigable
-start, Habitat's actions: forward 0.25 m when the next position is navigable, else a 30 degree
-turn; turns at random otherwise). The label of a pixel is the 1-based category id of the
+camera at poses drawn three ways (40/30/30 % by default): short episode-like walks (from a
+random navigable start, Habitat's actions: forward 0.25 m when the next position is navigable,
+else a 30 degree turn; turns at random otherwise), views of a random object from 0.8-3.5 m
+(as when approaching a goal), and independent random poses (a uniformly random navigable
+position and heading). The label of a pixel is the 1-based category id of the
 instance it shows (:meth:`fsenav.sim.scene.Scene.instance_to_category_ids`), 0 for structure.
 
 On-disk format (:func:`write_dataset`), a folder holding
 
 * ``meta.json``: the :class:`SegDatasetConfig` that made it, the category list and the format
   name; a folder is only ever resumed with the same settings;
-* ``shard_<house seed>.npz`` (compressed), one per house: ``rgb`` (N, H, W, 3) uint8,
+* ``shard_<house seed, 7 digits>.npz`` (compressed), one per house: ``rgb`` (N, H, W, 3) uint8,
   ``depth_mm`` (N, H, W) uint16 z-depth in millimetres (0 where nothing was hit, saturating at
   65.535 m), ``label`` (N, H, W) uint8 category ids, ``position_xyz`` (N, 3) float32 metres,
   ``heading_rad`` (N,) float32, ``house_seed`` () int64.
@@ -48,6 +49,8 @@ if TYPE_CHECKING:
 DATASET_FORMAT = "fsenav-segdata-1"
 FORWARD_STEP_M = 0.25
 TURN_RAD = math.radians(30.0)
+OBJECT_VIEW_RANGE_M = (0.8, 3.5)
+OBJECT_VIEW_TRIES = 50
 
 
 class DatasetError(FsenavError):
@@ -72,8 +75,11 @@ class SegDatasetConfig:
     """Horizontal field of view, degrees (Habitat's ObjectNav camera)."""
     camera_height_m: float = 0.88
     """Camera height above the floor, metres."""
-    walk_fraction: float = 0.5
-    """Share of frames taken along short walks; the rest come from independent random poses."""
+    walk_fraction: float = 0.4
+    """Share of frames taken along short walks (episode-like)."""
+    object_fraction: float = 0.3
+    """Share of frames looking at a random object from 0.8-3.5 m (as when approaching a goal);
+    the rest come from independent random poses."""
     walk_length: int = 10
     """Frames per walk."""
     seed: int = 0
@@ -84,8 +90,11 @@ class SegDatasetConfig:
             raise DatasetError("need at least one house and one frame per house")
         if self.width_px < 16 or self.height_px < 16:
             raise DatasetError(f"frame size {self.width_px}x{self.height_px} is below 16x16")
-        if not 0.0 <= self.walk_fraction <= 1.0:
-            raise DatasetError(f"walk_fraction must be in [0, 1], got {self.walk_fraction}")
+        fractions = (self.walk_fraction, self.object_fraction)
+        if min(fractions) < 0.0 or sum(fractions) > 1.0:
+            raise DatasetError(
+                f"walk_fraction and object_fraction must be >= 0 and sum to <= 1, got {fractions}"
+            )
         if self.walk_length < 1:
             raise DatasetError("walk_length must be >= 1")
 
@@ -135,16 +144,14 @@ class FrameBatch:
 def split_house_seeds(split: str, count: int) -> list[int]:
     """The first ``count`` house seeds of ``split`` (train and val come from disjoint ranges).
 
-    Delegates to :mod:`fsenav.sim.episodes`, which owns the split definitions.
-    """
-    import importlib
+    The same houses as the split's episodes (:func:`fsenav.sim.episodes.scene_seeds`).
 
-    episodes: Any = importlib.import_module("fsenav.sim.episodes")
-    try:
-        seeds = episodes.house_seeds(split, count)
-    except (KeyError, ValueError) as err:
-        raise FsenavError(f"unknown split {split!r}: {err}") from err
-    return [int(s) for s in seeds]
+    Raises:
+        FsenavError: an unknown split or a count outside the split's range.
+    """
+    from fsenav.sim.episodes import scene_seeds
+
+    return [int(s) for s in scene_seeds(split, count)]
 
 
 # ----------------------------------------------------------------------------- rendering
@@ -172,10 +179,32 @@ def _walk_poses(
     return poses
 
 
+def _object_view(
+    nav: Any, rng: np.random.Generator, centres_xz: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], float]:
+    """A navigable pose 0.8-3.5 m from a random object, facing it (+-20 degrees)."""
+    pos = nav.sample_navigable(rng)
+    target = centres_xz[rng.integers(len(centres_xz))]
+    for _ in range(OBJECT_VIEW_TRIES):
+        dist_m = math.hypot(target[0] - pos[0], target[1] - pos[2])
+        if OBJECT_VIEW_RANGE_M[0] <= dist_m <= OBJECT_VIEW_RANGE_M[1]:
+            break
+        pos = nav.sample_navigable(rng)
+    dx, dz = target[0] - pos[0], target[1] - pos[2]
+    heading = math.atan2(-dx, -dz) + float(rng.uniform(-1.0, 1.0)) * math.radians(20.0)
+    return pos, heading
+
+
 def sample_poses(
-    nav: Any, rng: np.random.Generator, count: int, walk_fraction: float, walk_length: int
+    nav: Any,
+    rng: np.random.Generator,
+    count: int,
+    walk_fraction: float,
+    walk_length: int,
+    object_fraction: float = 0.0,
+    object_centres_xz: NDArray[np.float64] | None = None,
 ) -> list[tuple[NDArray[np.float64], float]]:
-    """``count`` camera poses ``(position_xyz, heading_rad)``: walks first, then random poses.
+    """``count`` camera poses ``(position_xyz, heading_rad)``: walks, object views, random.
 
     Args:
         nav: a :class:`fsenav.sim.navigability.NavGrid` (``sample_navigable``,
@@ -184,11 +213,18 @@ def sample_poses(
         count: poses wanted.
         walk_fraction: share of them taken along walks of ``walk_length`` poses.
         walk_length: poses per walk.
+        object_fraction: share of them looking at one of ``object_centres_xz`` (M, 2) metres
+            (none if the scene has no objects).
+        object_centres_xz: object centres ``(x, z)``.
     """
+    centres = np.zeros((0, 2)) if object_centres_xz is None else object_centres_xz
     n_walk = round(count * walk_fraction)
+    n_object = round(count * object_fraction) if len(centres) else 0
     poses: list[tuple[NDArray[np.float64], float]] = []
     while len(poses) < n_walk:
         poses += _walk_poses(nav, rng, min(walk_length, n_walk - len(poses)))
+    while len(poses) < n_walk + n_object:
+        poses.append(_object_view(nav, rng, centres))
     while len(poses) < count:
         poses.append((nav.sample_navigable(rng), float(rng.uniform(-math.pi, math.pi))))
     return poses
@@ -230,8 +266,15 @@ def render_scene_frames(
     from fsenav.sim.renderer import Renderer, RendererConfig
 
     nav = NavGrid.from_scene(scene, NavGridConfig())
+    centres = np.array([(o.center[0], o.center[2]) for o in scene.objects], np.float64)
     poses = sample_poses(
-        nav, rng, config.frames_per_house, config.walk_fraction, config.walk_length
+        nav,
+        rng,
+        config.frames_per_house,
+        config.walk_fraction,
+        config.walk_length,
+        config.object_fraction,
+        centres.reshape(-1, 2),
     )
     lookup = scene.instance_to_category_ids()
     renderer_config = RendererConfig(
@@ -262,7 +305,7 @@ def render_scene_frames(
 
 
 def shard_path(out_dir: Path, house_seed: int) -> Path:
-    return out_dir / f"shard_{house_seed:06d}.npz"
+    return out_dir / f"shard_{house_seed:07d}.npz"
 
 
 def write_shard(path: Path, batch: FrameBatch, house_seed: int) -> None:

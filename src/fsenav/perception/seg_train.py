@@ -89,11 +89,12 @@ class SegTrainConfig:
 
     @classmethod
     def preset_config(cls, name: str) -> SegTrainConfig:
-        """``cpu`` (this machine), ``paper`` (ResNet-50 encoders on a GPU) or ``debug``."""
+        """``cpu`` (this machine), ``paper`` (ResNet-50 encoders, for a GPU) or ``debug``."""
         if name == "cpu":
             return cls()
         if name == "paper":
-            return cls(preset="paper", batch_size=8, learning_rate=2e-4, device="cuda")
+            # Meant for a GPU: pass the device (e.g. --device cuda:0); nothing assumes one.
+            return cls(preset="paper", batch_size=8, learning_rate=2e-4, num_threads=8)
         if name == "debug":
             return cls(epochs=2, batch_size=4, warmup_steps=2, checkpoint_every_steps=5)
         raise FsenavError(f"unknown training preset {name!r}; known: cpu, paper, debug")
@@ -245,7 +246,7 @@ def _restore(run: _Run) -> None:
     path = run.out / "train_state.pt"
     if not path.is_file():
         raise FsenavError(f"--resume given but {path} does not exist")
-    saved = torch.load(path, map_location=run.device, weights_only=False)
+    saved = torch.load(path, map_location=run.device, weights_only=True)
     if saved["config"]["preset"] != run.config.preset:
         raise FsenavError(
             f"{path} is a {saved['config']['preset']} run, not {run.config.preset}; "
