@@ -32,7 +32,7 @@ from fsenav.sim.materials import jitter_look, sample_look
 from fsenav.sim.primitives import Appearance, boxes_mesh, cylinders_mesh
 from fsenav.sim.scene import SceneMesh
 
-CYLINDER_SEGMENTS: Final[int] = 12
+CYLINDER_SEGMENTS: Final[int] = 16
 """Sides of every furniture cylinder (a multiple of 4 keeps bounding boxes exact)."""
 
 Vec3 = tuple[float, float, float]
@@ -381,7 +381,7 @@ def build_tv(rng: np.random.Generator, style: str = "") -> FurnitureModel:
     h, t = min(w * _u(rng, 0.55, 0.6), 0.8), _u(rng, 0.035, 0.06)
     bezel, screen = sample_look(rng, "dark"), sample_look(rng, "screen")
     if style == "wall":
-        y0 = _u(rng, 1.0, 1.25) - h / 2
+        y0 = _u(rng, max(1.0, 0.55 + h / 2), min(1.25, 1.5 - h / 2)) - h / 2
         d = 0.03 + t + 0.004
         z0 = -d / 2
         p.box((-w * 0.2, y0 + h * 0.2, z0), (w * 0.2, y0 + h * 0.8, z0 + 0.03), bezel)

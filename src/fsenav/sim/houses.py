@@ -30,8 +30,8 @@ from numpy.typing import NDArray
 from fsenav.core.categories import canonical_category
 from fsenav.sim.furniture import models_mesh
 from fsenav.sim.materials import floor_look, sample_lighting, sample_look, wall_look
-from fsenav.sim.placement import PlacementConfig, door_side, furnish_house
-from fsenav.sim.primitives import Appearance, quads_mesh
+from fsenav.sim.placement import PlacedObject, PlacementConfig, door_side, furnish_house
+from fsenav.sim.primitives import Appearance, boxes_mesh, quads_mesh
 from fsenav.sim.scene import STRUCTURE_INSTANCE_ID, Door, ObjectInstance, Room, Scene, SceneMesh
 
 Rect = tuple[float, float, float, float]  # (x0, z0, x1, z1), metres
@@ -116,7 +116,8 @@ def generate_house(
                 front_xz=p.model.front_xz,
             )
         )
-    mesh = SceneMesh.concatenate([structure, models_mesh([p.model for p in placed], ids)])
+    decor = wall_decor(layout, placed, rng, wall_h)
+    mesh = SceneMesh.concatenate([structure, decor, models_mesh([p.model for p in placed], ids)])
     return Scene(
         scene_id=scene_id if scene_id is not None else f"house_{seed:06d}",
         mesh=mesh,
@@ -561,3 +562,146 @@ def _outer_walls(
             for lo, hi in _subtract((c[s0], c[s1]), [cut for cut in cuts if cut[1] > cut[0]]):
                 out.append((axis, c[k] + sign * t / 2, (lo - t / 2, hi + t / 2), sign))
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# Wall decor: windows on outer walls, pictures inside (structure, instance id 0)
+# --------------------------------------------------------------------------------------------
+
+
+def _side_is_exterior(cells: tuple[Rect, ...], i: int, side: int) -> bool:
+    """True when no other cell shares any stretch of cell ``i``'s ``side`` (0-3, as rooms)."""
+    c = cells[i]
+    k, opp, s0, s1 = ((1, 3, 0, 2), (2, 0, 1, 3), (3, 1, 0, 2), (0, 2, 1, 3))[side]
+    for j, o in enumerate(cells):
+        if j != i and abs(o[opp] - c[k]) < 1e-6 and min(c[s1], o[s1]) - max(c[s0], o[s0]) > 1e-6:
+            return False
+    return True
+
+
+def _wall_box(
+    room: Room, side: int, lat: tuple[float, float], ys: tuple[float, float], depth: float
+) -> tuple[Vec3, Vec3]:
+    """A box of ``depth`` standing off the inner face of ``side``, lateral range ``lat``."""
+    x0, z0 = room.min_xz
+    x1, z1 = room.max_xz
+    (a, b), (y0, y1) = lat, ys
+    if side == 0:
+        return (a, y0, z0), (b, y1, z0 + depth)
+    if side == 2:
+        return (a, y0, z1 - depth), (b, y1, z1)
+    if side == 1:
+        return (x1 - depth, y0, a), (x1, y1, b)
+    return (x0, y0, a), (x0 + depth, y1, b)
+
+
+Vec3 = tuple[float, float, float]
+
+
+class _Decor:
+    """Collects decor boxes, refusing any that touch furniture or a doorway."""
+
+    def __init__(self, placed: list[PlacedObject]) -> None:
+        self.obstacles = [(p.model.lo.min(axis=0), p.model.hi.max(axis=0)) for p in placed]
+        self.lo: list[Vec3] = []
+        self.hi: list[Vec3] = []
+        self.looks: list[Appearance] = []
+
+    def free(self, lo: Vec3, hi: Vec3, margin: float = 0.03) -> bool:
+        a, b = np.asarray(lo) - margin, np.asarray(hi) + margin
+        return not any(np.all(a < ohi) and np.all(olo < b) for olo, ohi in self.obstacles)
+
+    def add(self, lo: Vec3, hi: Vec3, look: Appearance) -> None:
+        self.lo.append(lo)
+        self.hi.append(hi)
+        self.looks.append(look)
+
+    def mesh(self) -> SceneMesh:
+        if not self.lo:
+            return SceneMesh.empty()
+        lk = self.looks
+        return boxes_mesh(
+            np.asarray(self.lo),
+            np.asarray(self.hi),
+            np.array([x.color for x in lk]),
+            np.array([x.color2 or x.color for x in lk]),
+            np.array([[float(x.pattern), x.pattern_scale_m] for x in lk]),
+            np.zeros(len(lk), np.int32),
+        )
+
+
+def _framed(
+    decor: _Decor,
+    room: Room,
+    side: int,
+    lat: tuple[float, float],
+    ys: tuple[float, float],
+    frame: Appearance,
+    inner: Appearance,
+) -> bool:
+    """A frame box with an inset panel 5 mm proud of it, if the spot is free."""
+    lo, hi = _wall_box(room, side, lat, ys, 0.035)
+    if not decor.free(lo, hi):
+        return False
+    decor.add(lo, hi, frame)
+    m = 0.05
+    lo2, hi2 = _wall_box(room, side, (lat[0] + m, lat[1] - m), (ys[0] + m, ys[1] - m), 0.04)
+    decor.add(lo2, hi2, inner)
+    return True
+
+
+def wall_decor(
+    layout: Layout, placed: list[PlacedObject], rng: np.random.Generator, wall_h: float
+) -> SceneMesh:
+    """Windows (pale glass in a frame) on outer walls and framed pictures on inner walls.
+
+    Decor is structure (instance id 0), at least 0.8 m above the floor and within 4 cm of a
+    wall, never in front of furniture or doorways.
+    """
+    decor = _Decor(placed)
+    window_frame = sample_look(rng, "frame")
+    for room in layout.rooms:
+        doors = [d for d in layout.doors if room.room_id in (d.room_a, d.room_b)]
+        for side in range(4):
+            length = (
+                (room.max_xz[0] - room.min_xz[0])
+                if side % 2 == 0
+                else (room.max_xz[1] - room.min_xz[1])
+            )
+            start = room.min_xz[0] if side % 2 == 0 else room.min_xz[1]
+            blocked = [
+                (
+                    (d.center_xz[0] if d.axis == "x" else d.center_xz[1]) - d.width_m / 2 - 0.2,
+                    (d.center_xz[0] if d.axis == "x" else d.center_xz[1]) + d.width_m / 2 + 0.2,
+                )
+                for d in doors
+                if door_side(room, d) == side
+            ]
+            window = _side_is_exterior(layout.cells, room.room_id, side) and rng.random() < 0.65
+            if not window and (room.room_type in ("bathroom", "storage") or rng.random() > 0.35):
+                continue
+            w = float(rng.uniform(0.8, 1.6)) if window else float(rng.uniform(0.4, 1.1))
+            if length < w + 0.6:
+                continue
+            ys = (
+                (float(rng.uniform(0.85, 1.0)), min(wall_h - 0.25, float(rng.uniform(2.0, 2.2))))
+                if window
+                else (float(rng.uniform(1.25, 1.5)), 0.0)
+            )
+            if not window:
+                ys = (ys[0], ys[0] + float(rng.uniform(0.3, 0.7)))
+            for _ in range(4):
+                a = start + float(rng.uniform(0.3, length - w - 0.3))
+                if any(a < hi and lo < a + w for lo, hi in blocked):
+                    continue
+                inner = _glass(rng) if window else sample_look(rng, "fabric")
+                frame = window_frame if window else sample_look(rng, "wood")
+                if _framed(decor, room, side, (a, a + w), ys, frame, inner):
+                    break
+    return decor.mesh()
+
+
+def _glass(rng: np.random.Generator) -> Appearance:
+    """Bright, slightly blue window glass (daylight seen through it)."""
+    v = float(rng.uniform(0.85, 1.0))
+    return Appearance((v * 0.86, v * 0.93, v), (v * 0.8, v * 0.88, v * 0.97))

@@ -295,24 +295,26 @@ def _chair_facing(
     return build_furniture("chair", rng, style).transformed(turns, (x, 0.0, z))
 
 
-def table_with_chairs(
-    rng: np.random.Generator, n_chairs: int, table: FurnitureModel | None = None
-) -> Group:
-    """A dining table centred at the origin with chairs on its long sides and ends, facing it."""
-    table = table or build_furniture("dining_table", rng)
+def table_with_chairs(rng: np.random.Generator, n_chairs: int, against_wall: bool = False) -> Group:
+    """A dining table with up to ``n_chairs`` chairs around it, each facing the table.
+
+    Chairs fill the long sides first, then the ends. ``against_wall`` leaves the back (-z) side
+    free so the group can stand with its back to a wall.
+    """
+    table = build_furniture("dining_table", rng)
     tlo, thi = table.bbox
     w, d = thi[0] - tlo[0], thi[2] - tlo[2]
     gap = float(rng.uniform(0.03, 0.1))
+    off = gap + 0.27  # chairs are at most 0.52 m deep
     per_side = max(1, min(3, int(w // 0.6)))
     slots: list[tuple[int, float, float]] = []
-    xs = (np.arange(per_side) - (per_side - 1) / 2) * (w / per_side)
-    for x in xs:
-        slots.append((2, float(x), d / 2 + gap + 0.26))  # +z side, front towards -z
-        slots.append((0, float(x), -d / 2 - gap - 0.26))
-    slots.append((3, w / 2 + gap + 0.26, 0.0))  # +x end, front towards -x
-    slots.append((1, -w / 2 - gap - 0.26, 0.0))
+    for x in (np.arange(per_side) - (per_side - 1) / 2) * (w / per_side):
+        slots.append((2, float(x), d / 2 + off))  # +z side, front towards -z
+        if not against_wall:
+            slots.append((0, float(x), -d / 2 - off))
+    slots += [(3, w / 2 + off, 0.0), (1, -w / 2 - off, 0.0)]  # ends
     chairs = [_chair_facing(rng, t, x, z) for t, x, z in slots[:n_chairs]]
-    return Group((table, *chairs))
+    return _as_group([table, *chairs]) if against_wall else Group((table, *chairs))
 
 
 def desk_with_chair(rng: np.random.Generator) -> Group:
@@ -469,7 +471,11 @@ def furnish_kitchen(f: RoomFurnisher, house: HouseContext) -> None:
 
 
 def _place_table(f: RoomFurnisher, n_chairs: int) -> bool:
-    return any(f.place_floating(table_with_chairs(f.rng, n)) for n in range(n_chairs, 1, -1))
+    """A table with chairs in the room's middle, else with its back to a wall, fewer chairs."""
+    for n in range(n_chairs, 1, -1):
+        if f.place_floating(table_with_chairs(f.rng, n)):
+            return True
+    return any(f.place_at_wall(table_with_chairs(f.rng, n, True)) for n in (3, 2, 1))
 
 
 def furnish_dining_room(f: RoomFurnisher, house: HouseContext) -> None:
