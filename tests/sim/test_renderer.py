@@ -209,6 +209,26 @@ def test_patterns_vary_and_flat_does_not(renderer: Renderer) -> None:
         assert stds[pattern] > 2.0 * stds[Pattern.FLAT] + 3.0, pattern
 
 
+def test_config_gives_habitat_intrinsics_and_refuses_nonsense() -> None:
+    """Defaults are Habitat's camera (640x480, HFOV 79 deg); bad sizes and ranges are refused."""
+    k = RendererConfig().intrinsics
+    assert (k.width_px, k.height_px) == (640, 480)
+    assert k.fx_px == pytest.approx(320.0 / math.tan(math.radians(39.5)))
+    with pytest.raises(ValueError):
+        RendererConfig(width_px=0)
+    with pytest.raises(ValueError):
+        RendererConfig(near_m=2.0, far_m=1.0)
+
+
+def test_render_after_close_is_refused() -> None:
+    """A closed renderer says so instead of touching a released context."""
+    r = Renderer(RendererConfig(width_px=8, height_px=8))
+    r.close()
+    r.close()  # closing twice is harmless
+    with pytest.raises(RuntimeError):
+        r.render(ORIGIN, 0.0)
+
+
 def test_missing_egl_is_a_one_line_error_naming_packages(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without EGL the renderer raises a one-line FsenavError naming the Debian packages."""
     import moderngl

@@ -68,7 +68,7 @@ class RendererConfig:
     far_m: float = 50.0
     """Far clipping distance along the optical axis, metres; farther surfaces read as depth 0."""
     cull_back_faces: bool = True
-    """Skip triangles seen from behind (meshes are counter-clockwise seen from outside)."""
+    """Skip triangles seen from behind (off: they are drawn, lit as their front side)."""
     frustum_culling: bool = True
     """Skip 2 m ground-plane chunks of the mesh that lie outside the view (same image, faster)."""
 
