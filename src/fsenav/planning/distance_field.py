@@ -54,11 +54,37 @@ def _check_masks(traversable: BoolArray, goal: BoolArray, cell_m: float) -> None
 
 
 def _march(traversable: BoolArray, sources: BoolArray, cell_m: float, narrow_m: float) -> DistArray:
-    """skfmm on ``traversable`` from ``sources`` (non-empty, traversable); ``narrow_m`` 0 = all."""
-    phi = np.ones(traversable.shape, dtype=np.float64)
-    phi[sources] = 0.0
-    marched = skfmm.distance(np.ma.MaskedArray(phi, ~traversable), dx=cell_m, narrow=narrow_m)
-    return np.ma.filled(marched.astype(np.float32), np.float32(UNREACHABLE_M))
+    """skfmm on ``traversable`` from ``sources`` (non-empty, traversable); ``narrow_m`` 0 = all.
+
+    The level set is -1 on sources and +1 on the other traversable cells, so skfmm puts the
+    front on the sources' outer edge, half a cell out; adding that half cell gives the
+    distance between cell centres (exact next to a source; elsewhere see :func:`fmm_distance`).
+    """
+    outside = traversable & ~sources
+    out = np.full(traversable.shape, UNREACHABLE_M, dtype=np.float32)
+    out[sources] = 0.0
+    if not outside.any():
+        return out
+    phi = np.ma.MaskedArray(np.where(sources, -1.0, 1.0), ~traversable)
+    try:
+        marched = skfmm.distance(phi, dx=cell_m, narrow=narrow_m)
+    except ValueError:
+        if _sources_touch(sources, outside):
+            raise
+        return out  # walled in: no traversable cell borders a source
+    reached = outside & ~np.ma.getmaskarray(marched)
+    out[reached] = np.ma.getdata(marched)[reached] + 0.5 * cell_m
+    return out
+
+
+def _sources_touch(sources: BoolArray, outside: BoolArray) -> bool:
+    """Whether some ``outside`` cell is a 4-neighbour of a source cell."""
+    return bool(
+        (sources[1:] & outside[:-1]).any()
+        or (sources[:-1] & outside[1:]).any()
+        or (sources[:, 1:] & outside[:, :-1]).any()
+        or (sources[:, :-1] & outside[:, 1:]).any()
+    )
 
 
 def fmm_distance(traversable: BoolArray, goal: BoolArray, cell_m: float) -> DistArray:
@@ -70,8 +96,10 @@ def fmm_distance(traversable: BoolArray, goal: BoolArray, cell_m: float) -> Dist
         cell_m: cell edge length, metres.
 
     Returns:
-        (H, W) float32 metres; 0 on traversable goal cells, :data:`UNREACHABLE_M` on cells
-        that are not traversable or not connected to a goal cell.
+        (H, W) float32 metres between cell centres (in the open: at most 0.08 cell below and
+        0.35 cell above the straight line; around obstacles a few percent long); 0 on
+        traversable goal cells, :data:`UNREACHABLE_M` on cells that are not traversable or
+        not connected to a goal cell.
 
     Raises:
         EmptyGoalError: ``goal`` has no True cell.
@@ -141,6 +169,19 @@ class DistanceField:
         if not self.box.contains(i, j):
             return UNREACHABLE_M
         return float(self.distance_m[i - self.box.i0, j - self.box.j0])
+
+    def window(self, center_ij: tuple[int, int], radius_cells: int) -> DistArray:
+        """The (2r+1, 2r+1) values around ``center_ij`` (a new array), ``inf`` outside the box."""
+        size = 2 * radius_cells + 1
+        out = np.full((size, size), UNREACHABLE_M, dtype=np.float32)
+        i0, j0 = center_ij[0] - radius_cells, center_ij[1] - radius_cells
+        a0, a1 = max(i0, self.box.i0), min(i0 + size, self.box.i1)
+        b0, b1 = max(j0, self.box.j0), min(j0 + size, self.box.j1)
+        if a0 < a1 and b0 < b1:
+            out[a0 - i0 : a1 - i0, b0 - j0 : b1 - j0] = self.distance_m[
+                a0 - self.box.i0 : a1 - self.box.i0, b0 - self.box.j0 : b1 - self.box.j0
+            ]
+        return out
 
     def full(self) -> DistArray:
         """The field as a (H, W) float32 array, ``inf`` outside the box (a new array)."""

@@ -60,19 +60,6 @@ class PlannerCell(IntEnum):
     """In the dilated goal region (and traversable)."""
 
 
-_NEIGHBOURS_8: tuple[tuple[int, int], ...] = (
-    (0, 1),
-    (1, 0),
-    (0, -1),
-    (-1, 0),
-    (1, 1),
-    (1, -1),
-    (-1, -1),
-    (-1, 1),
-)
-"""8-connected steps, in the fixed order that breaks descent ties (determinism)."""
-
-
 def length_to_cells(length_m: float, cell_m: float) -> int:
     """Whole cells in ``length_m`` (rounded down, tolerant to float error)."""
     return math.floor(length_m / cell_m + 1e-6)
@@ -203,6 +190,28 @@ def _global_indices(local_grid: GridSpec, global_grid: GridSpec) -> tuple[NDArra
     return rows.astype(np.int64), cols.astype(np.int64)
 
 
+def _padded_window(mask: BoolArray, center_ij: tuple[int, int], radius: int) -> BoolArray:
+    """The (2r+1, 2r+1) cells of ``mask`` around ``center_ij``, False outside the grid."""
+    size = 2 * radius + 1
+    out = np.zeros((size, size), dtype=bool)
+    i0, j0 = center_ij[0] - radius, center_ij[1] - radius
+    a0, a1 = max(i0, 0), min(i0 + size, mask.shape[0])
+    b0, b1 = max(j0, 0), min(j0 + size, mask.shape[1])
+    out[a0 - i0 : a1 - i0, b0 - j0 : b1 - j0] = mask[a0:a1, b0:b1]
+    return out
+
+
+def _line_of_sight(free: BoolArray, radius: int) -> BoolArray:
+    """(2r+1, 2r+1) bool: the straight segment from the centre cell to each cell crosses only
+    ``free`` cells (sampled at 2r+1 points, each rounded to its nearest cell)."""
+    offsets = np.arange(-radius, radius + 1)
+    t = np.linspace(0.0, 1.0, 2 * radius + 1)
+    si = np.rint(offsets[:, None, None] * t[None, None, :]).astype(np.int64) + radius
+    sj = np.rint(offsets[None, :, None] * t[None, None, :]).astype(np.int64) + radius
+    si, sj = np.broadcast_arrays(si, sj)
+    return free[si, sj].all(axis=-1)
+
+
 def _check_mask(name: str, mask: BoolArray | None, size_cells: int) -> None:
     if mask is None:
         return
@@ -325,12 +334,12 @@ class LocalPlanner:
         if not math.isfinite(distance_m):
             raise GoalUnreachableError(agent_ij)
         reached = distance_m <= self.config.stop_distance_m + 1e-6
-        stg_ij = self._short_term_goal(dist, agent_ij, local_grid.cell_m)
+        stg_ij = self._short_term_goal(dist, maps.traversable, agent_ij, local_grid.cell_m)
         if reached and stop_at_goal:
             self._recovery.queue.clear()
             action = Action.STOP
         else:
-            action = self._next_action(stg_ij, agent_ij, pose, local_grid, maps.traversable)
+            action = self._next_action(stg_ij, agent_ij, pose, local_grid, maps.traversable, dist)
         return PlanStep(action, stg_ij, distance_m, reached, agent_ij)
 
     def _check_plan_inputs(
@@ -414,24 +423,27 @@ class LocalPlanner:
         return out & row_ok[:, None] & col_ok[None, :]
 
     def _short_term_goal(
-        self, dist: DistanceField, agent_ij: tuple[int, int], cell_m: float
+        self,
+        dist: DistanceField,
+        traversable: BoolArray,
+        agent_ij: tuple[int, int],
+        cell_m: float,
     ) -> tuple[int, int]:
-        """Walk down the field by steepest 8-connected steps until ~short_term_goal_m away."""
+        """The cell within ``short_term_goal_m`` of the agent that lies farthest down the field
+        and is in straight line of sight over traversable cells (the agent's own cell when no
+        such cell is lower than it). Ties go to the first cell in raster order."""
         reach = self.config.short_term_goal_m / cell_m
-        current, d_current = agent_ij, dist.at(*agent_ij)
-        for _ in range(3 * math.ceil(reach)):
-            if d_current <= 0.0 or math.dist(current, agent_ij) >= reach - 1e-6:
-                break
-            best, best_slope = current, 0.0
-            for di, dj in _NEIGHBOURS_8:
-                cand = (current[0] + di, current[1] + dj)
-                slope = (d_current - dist.at(*cand)) / math.hypot(di, dj)
-                if slope > best_slope + 1e-9:
-                    best, best_slope = cand, slope
-            if best == current:
-                break
-            current, d_current = best, dist.at(*best)
-        return current
+        r = math.ceil(reach - 1e-6)
+        values = dist.window(agent_ij, r)
+        offsets = np.arange(-r, r + 1)
+        di, dj = offsets[:, None], offsets[None, :]
+        candidate = (di * di + dj * dj <= reach * reach + 1e-6) & np.isfinite(values)
+        candidate &= _line_of_sight(_padded_window(traversable, agent_ij, r), r)
+        values = np.where(candidate, values, np.inf)
+        best = int(np.argmin(values))
+        if not values.flat[best] < values[r, r]:
+            return agent_ij
+        return agent_ij[0] + best // (2 * r + 1) - r, agent_ij[1] + best % (2 * r + 1) - r
 
     def _next_action(
         self,
@@ -440,6 +452,7 @@ class LocalPlanner:
         pose: Pose2D,
         local_grid: GridSpec,
         traversable: BoolArray,
+        dist: DistanceField,
     ) -> Action:
         while self._recovery.queue:
             queued = self._recovery.queue.pop(0)
@@ -449,17 +462,36 @@ class LocalPlanner:
                 return queued
         if stg_ij == agent_ij:
             return Action.TURN_LEFT
-        return self._action_towards(stg_ij, pose, local_grid)
+        return self._action_towards(stg_ij, pose, local_grid, dist)
 
-    def _action_towards(self, stg_ij: tuple[int, int], pose: Pose2D, grid: GridSpec) -> Action:
+    def _action_towards(
+        self, stg_ij: tuple[int, int], pose: Pose2D, grid: GridSpec, dist: DistanceField
+    ) -> Action:
         fi, fj = grid.xy_to_ij_float(pose.x_m, pose.y_m)
         bearing = math.atan2(stg_ij[0] + 0.5 - fi, stg_ij[1] + 0.5 - fj)
         error_deg = math.degrees(wrap_angle(bearing - pose.yaw_rad))
-        if error_deg > self.config.turn_threshold_deg:
+        threshold = self.config.turn_threshold_deg
+        if abs(error_deg) > 180.0 - threshold:
+            return self._turn_towards_lower_side(pose, grid, dist, error_deg)
+        if error_deg > threshold:
             return Action.TURN_LEFT
-        if error_deg < -self.config.turn_threshold_deg:
+        if error_deg < -threshold:
             return Action.TURN_RIGHT
         return Action.MOVE_FORWARD
+
+    def _turn_towards_lower_side(
+        self, pose: Pose2D, grid: GridSpec, dist: DistanceField, error_deg: float
+    ) -> Action:
+        """Short-term goal (nearly) behind: a whole-cell STG cannot tell which way is shorter,
+        so turn to the side whose cell one short-term-goal length away is nearer the goal."""
+        side_m = self.config.short_term_goal_m
+        left_yaw = pose.yaw_rad + 0.5 * math.pi
+        dx, dy = side_m * math.cos(left_yaw), side_m * math.sin(left_yaw)
+        left = dist.at(*grid.xy_to_ij(pose.x_m + dx, pose.y_m + dy))
+        right = dist.at(*grid.xy_to_ij(pose.x_m - dx, pose.y_m - dy))
+        if left < right or (left == right and error_deg > 0.0):
+            return Action.TURN_LEFT
+        return Action.TURN_RIGHT
 
     def _forward_is_free(self, pose: Pose2D, grid: GridSpec, traversable: BoolArray) -> bool:
         """Whether every cell under a forward step from ``pose`` is traversable."""
