@@ -1,0 +1,1 @@
+"""What ``fsenav bench`` measures; figures go to BENCHMARKS.md with the command that made them."""

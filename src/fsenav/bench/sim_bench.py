@@ -1,0 +1,84 @@
+"""Simulator speed: house generation, rendering at two sizes, env steps at 640x480.
+
+Every figure is a median over repeated timings (machines here are noisy), measured on
+generated houses of the ``val`` split's seed range.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SimBenchConfig:
+    """How much :func:`run_sim_benchmark` measures."""
+
+    houses: int = 5
+    """Generated houses timed for ``scene_gen_s`` (the first also hosts the other timings)."""
+    frames: int = 200
+    """Frames timed per resolution."""
+    env_steps: int = 300
+    """``env.step`` calls timed at 640x480."""
+    seed: int = 0
+    """Seed block of the val split's houses."""
+
+
+def _median_generation_s(seeds: list[int]) -> float:
+    from fsenav.sim.houses import generate_house
+
+    times = []
+    for s in seeds:
+        t0 = time.perf_counter()
+        generate_house(s)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _env_step_rate(config: SimBenchConfig) -> dict[str, float]:
+    from fsenav.sim.env import EnvConfig, ObjectNavEnv
+    from fsenav.sim.episodes import DatasetSceneLoader, generate_split, load_split
+
+    with tempfile.TemporaryDirectory() as tmp:
+        generate_split("val", 1, 5, config.seed, Path(tmp))
+        env = ObjectNavEnv(
+            load_split(tmp, "val"), DatasetSceneLoader(tmp, "val"), EnvConfig(semantic_sensor=True)
+        )
+        rng = np.random.default_rng(config.seed)
+        env.reset(seed=config.seed)
+        times = []
+        for _ in range(config.env_steps):
+            action = int(rng.choice([1, 2, 3], p=[0.6, 0.2, 0.2]))
+            t0 = time.perf_counter()
+            _, _, terminated, truncated, _ = env.step(action)
+            times.append(time.perf_counter() - t0)
+            if terminated or truncated:
+                env.reset()
+        env.close()
+    median = statistics.median(times)
+    return {"env_steps_per_s_640x480": 1.0 / median, "env_step_ms_640x480": 1e3 * median}
+
+
+def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, Any]:
+    """Measure the simulator and return one flat dict of figures (see the module docstring)."""
+    from fsenav.sim.episodes import scene_seeds
+    from fsenav.sim.houses import generate_house
+    from fsenav.sim.renderer import RendererConfig, benchmark_render
+
+    seeds = scene_seeds("val", config.houses, config.seed)
+    result: dict[str, Any] = {"scene_gen_s": _median_generation_s(seeds)}
+    scene = generate_house(seeds[0])
+    result["triangles"] = scene.mesh.num_triangles
+    for width, height in ((640, 480), (160, 120)):
+        r = benchmark_render(scene, RendererConfig(width_px=width, height_px=height), config.frames)
+        result[f"render_fps_{width}x{height}"] = r["fps_median"]
+        result[f"render_ms_{width}x{height}"] = r["ms_per_frame_median"]
+        result["gl_renderer"] = r["gl_renderer"]
+    result.update(_env_step_rate(config))
+    return result

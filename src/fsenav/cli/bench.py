@@ -1,0 +1,38 @@
+"""``fsenav bench``: speed figures of this machine, printed as a table or one JSON object."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from fsenav.cli.common import SubParsers, positive_int
+
+
+def register(sub: SubParsers) -> None:
+    parser = sub.add_parser("bench", help="measure speed (medians) on this machine")
+    targets = parser.add_subparsers(dest="bench_target", required=True, metavar="TARGET")
+    sim = targets.add_parser("sim", help="house generation, rendering, env.step")
+    sim.add_argument("--houses", type=positive_int, default=5, help="houses for scene_gen_s")
+    sim.add_argument("--frames", type=positive_int, default=200, help="frames per resolution")
+    sim.add_argument("--env-steps", type=positive_int, default=300, help="env.step calls")
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.set_defaults(func=_bench_sim)
+
+
+def _print(result: dict[str, Any], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(result))
+        return
+    width = max(len(k) for k in result)
+    for key, value in result.items():
+        text = f"{value:.3f}" if isinstance(value, float) else str(value)
+        print(f"{key:<{width}}  {text}")
+
+
+def _bench_sim(args: argparse.Namespace) -> int:
+    from fsenav.bench.sim_bench import SimBenchConfig, run_sim_benchmark
+
+    config = SimBenchConfig(houses=args.houses, frames=args.frames, env_steps=args.env_steps)
+    _print(run_sim_benchmark(config), args.json)
+    return 0

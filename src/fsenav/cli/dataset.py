@@ -1,0 +1,88 @@
+"""``fsenav dataset``: generate houses and ObjectNav-v1 episode splits."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from fsenav.cli.common import SubParsers, positive_int
+
+
+def register(sub: SubParsers) -> None:
+    parser = sub.add_parser("dataset", help="generate houses and ObjectNav episode files")
+    verbs = parser.add_subparsers(dest="dataset_command", required=True, metavar="VERB")
+
+    gen = verbs.add_parser(
+        "generate",
+        help="write an ObjectNav-v1 split: DIR/<split>/<split>.json.gz + content/ + scenes.json",
+    )
+    gen.add_argument("--split", required=True, help="train, val, ... (fixes the house seed range)")
+    gen.add_argument("--scenes", type=positive_int, required=True, help="houses in the split")
+    gen.add_argument(
+        "--episodes-per-scene", type=positive_int, required=True, help="episodes per house"
+    )
+    gen.add_argument("--seed", type=int, default=0, help="block of house seeds within the split")
+    gen.add_argument("--out", type=Path, required=True, help="dataset folder DIR")
+    gen.add_argument(
+        "--save-glb",
+        action="store_true",
+        help="also write DIR/scenes/<scene>.glb (by default houses regenerate from their seeds)",
+    )
+    gen.set_defaults(func=_generate)
+
+    scenes = verbs.add_parser("scenes", help="export generated houses as .glb + semantic JSON")
+    scenes.add_argument("--split", default="train", help="split whose house seeds to use")
+    scenes.add_argument("--scenes", type=positive_int, default=1, help="number of houses")
+    scenes.add_argument("--seed", type=int, default=0, help="block of house seeds within the split")
+    scenes.add_argument("--out", type=Path, required=True, help="output folder")
+    scenes.set_defaults(func=_scenes)
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from fsenav.sim.episodes import generate_split
+
+    bar = tqdm(total=args.scenes, desc=f"split {args.split}", unit="house")
+
+    def progress(done: int, total: int, scene_id: str) -> None:
+        bar.set_postfix_str(scene_id)
+        bar.update(done - bar.n)
+
+    try:
+        summary = generate_split(
+            args.split,
+            args.scenes,
+            args.episodes_per_scene,
+            args.seed,
+            args.out,
+            save_glb=args.save_glb,
+            progress=progress,
+        )
+    finally:
+        bar.close()
+    report: dict[str, Any] = {
+        "split": summary.split,
+        "folder": str(summary.folder),
+        "scenes": len(summary.scene_ids),
+        "episodes": summary.num_episodes,
+        "episodes_per_category": summary.episodes_per_category,
+        "seconds": round(summary.seconds, 2),
+    }
+    print(json.dumps(report))
+    return 0
+
+
+def _scenes(args: argparse.Namespace) -> int:
+    from fsenav.sim.episodes import scene_id_for_seed, scene_seeds
+    from fsenav.sim.gltf_io import save_scene
+    from fsenav.sim.houses import generate_house
+
+    seeds = scene_seeds(args.split, args.scenes, args.seed)
+    for house_seed in tqdm(seeds, desc="houses", unit="house"):
+        scene_id = scene_id_for_seed(house_seed)
+        save_scene(generate_house(house_seed, scene_id=scene_id), args.out / f"{scene_id}.glb")
+    print(json.dumps({"out": str(args.out), "scenes": len(seeds)}))
+    return 0

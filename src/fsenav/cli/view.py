@@ -1,0 +1,127 @@
+"""``fsenav view``: pictures of a house, an episode and what the agent's sensors see."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fsenav.cli.common import SubParsers, resolution
+from fsenav.core.errors import FsenavError
+
+if TYPE_CHECKING:
+    from fsenav.sim.episodes import ObjectNavEpisode
+    from fsenav.sim.navigability import NavGrid
+    from fsenav.sim.scene import Scene
+
+
+def register(sub: SubParsers) -> None:
+    parser = sub.add_parser(
+        "view",
+        help="write a top-down house map and RGB / depth / semantic frames as PNG",
+        description=(
+            "Pick a house by generator seed (--scene-seed), a .glb file (--scene), or an "
+            "episode of a dataset (--dataset DIR --split NAME [--episode K])."
+        ),
+    )
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--scene-seed", type=int, help="generate the house of this seed")
+    src.add_argument("--scene", type=Path, help="a .glb scene (with its .semantic.json)")
+    src.add_argument("--dataset", type=Path, help="dataset folder written by `dataset generate`")
+    parser.add_argument("--split", default="val", help="split of --dataset")
+    parser.add_argument("--episode", type=int, default=0, help="episode index within the split")
+    parser.add_argument("--size", type=resolution, default=(640, 480), help="frame WIDTHxHEIGHT")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.set_defaults(func=_view)
+
+
+def _view(args: argparse.Namespace) -> int:
+    from fsenav.sim.episodes import DatasetSceneLoader, load_split
+    from fsenav.sim.gltf_io import load_scene
+    from fsenav.sim.houses import generate_house
+    from fsenav.sim.navigability import NavGrid
+
+    episode: ObjectNavEpisode | None = None
+    if args.dataset is not None:
+        episodes = load_split(args.dataset, args.split)
+        if not 0 <= args.episode < len(episodes):
+            raise FsenavError(
+                f"--episode {args.episode} is outside 0..{len(episodes) - 1} of split {args.split}"
+            )
+        episode = episodes[args.episode]
+        scene = DatasetSceneLoader(args.dataset, args.split)(episode.scene_id)
+    elif args.scene is not None:
+        scene = load_scene(args.scene)
+    else:
+        scene = generate_house(args.scene_seed)
+    grid = NavGrid.from_scene(scene)
+    written = [
+        _write_map(scene, grid, episode, args.out),
+        _write_frames(scene, grid, episode, args),
+    ]
+    print(json.dumps({"scene": scene.scene_id, "written": [str(p) for p in written]}))
+    return 0
+
+
+def _write_map(scene: Scene, grid: NavGrid, episode: ObjectNavEpisode | None, out: Path) -> Path:
+    from fsenav.viz.house_map import EpisodeOverlay, NavigableOverlay, draw_house_map
+
+    overlay = None
+    if episode is not None:
+        vps = episode.view_point_positions()
+        overlay = EpisodeOverlay(
+            start_xyz=episode.start_position,
+            start_heading_rad=episode.start_heading_rad,
+            goal_instance_ids=tuple(g.object_id for g in episode.goals),
+            view_points_xz=vps[:, [0, 2]],
+            label=(
+                f"episode {episode.episode_id}: find {episode.object_category}, "
+                f"geodesic {episode.info.geodesic_distance:.1f} m"
+            ),
+        )
+    nav = NavigableOverlay(grid.navigable, (grid.origin_x_m, grid.origin_z_m), grid.cell_m)
+    path = out / "house_map.png"
+    draw_house_map(scene, path, episode=overlay, navigable=nav)
+    return path
+
+
+def _frame_poses(
+    scene: Scene, grid: NavGrid, episode: ObjectNavEpisode | None
+) -> list[tuple[NDArray[np.float64], float]]:
+    if episode is not None:
+        start = np.asarray(episode.start_position, np.float64)
+        heading = episode.start_heading_rad
+        poses = [(start, heading + k * math.pi / 2) for k in range(4)]
+        goal = episode.goals[0]
+        if goal.view_points:
+            vp = goal.view_points[0]
+            dx, dz = goal.position[0] - vp.position[0], goal.position[2] - vp.position[2]
+            poses.append((np.asarray(vp.position, np.float64), math.atan2(-dx, -dz)))
+        return poses
+    rng = np.random.default_rng(scene.seed if scene.seed >= 0 else 0)
+    point = grid.sample_navigable(rng)
+    return [(point, k * math.pi / 2) for k in range(4)]
+
+
+def _write_frames(
+    scene: Scene, grid: NavGrid, episode: ObjectNavEpisode | None, args: argparse.Namespace
+) -> Path:
+    from fsenav.sim.renderer import Renderer, RendererConfig
+    from fsenav.viz.frames import save_png, sensor_panel
+
+    width, height = args.size
+    table = scene.instance_to_category_ids()
+    rows = []
+    with Renderer(RendererConfig(width_px=width, height_px=height)) as renderer:
+        renderer.load_scene(scene)
+        for position, heading in _frame_poses(scene, grid, episode):
+            frame = renderer.render(position, heading)
+            rows.append(sensor_panel(frame.rgb, frame.depth_m, table[frame.instance_id]))
+    path = args.out / "frames.png"
+    save_png(path, np.concatenate(rows, axis=0))
+    return path

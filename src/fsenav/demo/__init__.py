@@ -1,0 +1,1 @@
+"""What ``fsenav demo`` (and so ``make demo``) runs."""
