@@ -51,11 +51,18 @@ def _segment_cells(pose: Pose2D, grid: GridSpec) -> list[tuple[int, int]]:
 
 
 def _simulate(
-    obstacle: np.ndarray, goal: np.ndarray, grid: GridSpec, start: Pose2D, budget: int
+    obstacle: np.ndarray,
+    goal: np.ndarray,
+    grid: GridSpec,
+    start: Pose2D,
+    budget: int,
+    world: np.ndarray | None = None,
 ) -> tuple[list[PlanStep], set[tuple[int, int]], int]:
     """A point agent with Habitat kinematics: exact 30 deg turns and 0.25 m steps; a step that
-    would touch an obstacle cell does not move. Returns the plans, every cell the agent's
-    centre passed over, and the number of blocked steps."""
+    would touch an obstacle cell of ``world`` (default: the planner's ``obstacle`` map) does
+    not move. Returns the plans, every cell the agent's centre passed over, and the number of
+    blocked steps."""
+    world = obstacle if world is None else world
     planner = _planner(grid)
     pose, plans, visited, blocked = start, [], {grid.xy_to_ij(start.x_m, start.y_m)}, 0
     for _ in range(budget):
@@ -70,7 +77,7 @@ def _simulate(
             new = Pose2D(pose.x_m, pose.y_m, pose.yaw_rad - TURN_RAD)
         else:
             cells = _segment_cells(pose, grid)
-            if all(grid.contains_ij(*ij) and not obstacle[ij] for ij in cells):
+            if all(grid.contains_ij(*ij) and not world[ij] for ij in cells):
                 visited.update(cells)
                 c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
                 new = Pose2D(pose.x_m + STEP_M * c, pose.y_m + STEP_M * s, pose.yaw_rad)
@@ -105,6 +112,21 @@ def test_reaches_goal_through_maze_without_entering_obstacles() -> None:
     end_i, end_j = plans[-1].agent_ij
     assert math.hypot(end_i - 84.5, end_j - 84.5) * CELL_M <= 1.0
     assert any(j > 67 for _, j in visited) and any(i > 75 for i, _ in visited)
+
+
+def test_hidden_obstacle_is_bypassed_after_collisions() -> None:
+    """A 0.6 m block the planner's map does not show sits on the straight route: the agent
+    bumps into it, blocks the cells in front, goes round and still stops at the goal, and its
+    centre never passes over the block."""
+    grid = GridSpec(80, CELL_M)
+    known = np.zeros((80, 80), dtype=bool)
+    world = known.copy()
+    world[34:46, 40:44] = True
+    goal = _goal(80, [(40, 70)])
+    plans, visited, blocked = _simulate(known, goal, grid, _pose_at(grid, 40, 10), 120, world)
+    assert blocked >= 1
+    assert plans[-1].action == Action.STOP
+    assert not any(world[ij] for ij in visited)
 
 
 def test_goal_on_the_left_turns_left() -> None:

@@ -14,6 +14,7 @@ Grids follow :mod:`fsenav.core.grid`: cell ``(i, j)`` = (row, col), column ``j``
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -201,15 +202,22 @@ def _padded_window(mask: BoolArray, center_ij: tuple[int, int], radius: int) -> 
     return out
 
 
-def _line_of_sight(free: BoolArray, radius: int) -> BoolArray:
-    """(2r+1, 2r+1) bool: the straight segment from the centre cell to each cell crosses only
-    ``free`` cells (sampled at 2r+1 points, each rounded to its nearest cell)."""
+@functools.lru_cache(maxsize=8)
+def _sight_samples(radius: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Window indices of 2r+1 samples on the segment from the centre to each cell."""
     offsets = np.arange(-radius, radius + 1)
     t = np.linspace(0.0, 1.0, 2 * radius + 1)
     si = np.rint(offsets[:, None, None] * t[None, None, :]).astype(np.int64) + radius
     sj = np.rint(offsets[None, :, None] * t[None, None, :]).astype(np.int64) + radius
-    si, sj = np.broadcast_arrays(si, sj)
-    return free[si, sj].all(axis=-1)
+    bi, bj = np.broadcast_arrays(si, sj)
+    return bi.copy(), bj.copy()
+
+
+def _line_of_sight(free: BoolArray, radius: int) -> BoolArray:
+    """(2r+1, 2r+1) bool: the straight segment from the centre cell to each cell crosses only
+    ``free`` cells (sampled at 2r+1 points, each rounded to its nearest cell)."""
+    si, sj = _sight_samples(radius)
+    return np.asarray(free[si, sj].all(axis=-1), dtype=bool)
 
 
 def _check_mask(name: str, mask: BoolArray | None, size_cells: int) -> None:
