@@ -22,7 +22,10 @@ from fsenav.sim.renderer import (
     RendererUnavailableError,
     benchmark_poses,
     benchmark_render,
+    frustum_planes,
+    projection_matrix,
     synthetic_benchmark_scene,
+    view_matrix,
 )
 from fsenav.sim.scene import Lighting, Pattern, Scene, SceneMesh
 
@@ -173,6 +176,22 @@ def test_frustum_culling_changes_nothing_in_the_image() -> None:
             np.testing.assert_array_equal(a.depth_m, b.depth_m)
             np.testing.assert_array_equal(a.instance_id, b.instance_id)
             np.testing.assert_array_equal(a.rgb, b.rgb)
+
+
+def test_frustum_planes_keep_points_ahead_and_drop_points_behind() -> None:
+    """A point 3 m ahead is inside all six planes; points behind or far to the side are not."""
+    config = RendererConfig(width_px=W, height_px=H)
+    eye = np.array([1.0, CAMERA_Y, 2.0])
+    heading = math.pi / 2  # looking along -x
+    planes = frustum_planes(projection_matrix(config) @ view_matrix(eye, heading))
+
+    def inside(point: tuple[float, float, float]) -> bool:
+        return bool(np.all(planes[:, :3] @ np.asarray(point) + planes[:, 3] >= 0))
+
+    assert inside((1.0 - 3.0, CAMERA_Y, 2.0))
+    assert not inside((1.0 + 3.0, CAMERA_Y, 2.0))  # behind
+    assert not inside((1.0 - 3.0, CAMERA_Y, 2.0 + 5.0))  # 59 deg off the axis, beyond 39.5
+    assert not inside((1.0 - 60.0, CAMERA_Y, 2.0))  # beyond far_m
 
 
 def test_load_scene_replaces_the_previous_one(renderer: Renderer) -> None:
