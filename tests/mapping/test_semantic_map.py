@@ -21,6 +21,7 @@ from fsenav.mapping.semantic_map import (
     MapperConfig,
     MapperConfigError,
     SemanticMapper,
+    benchmark_mapper,
 )
 from fsenav.mapping.synthetic import room_depth
 
@@ -223,3 +224,10 @@ def test_inconsistent_config_is_rejected() -> None:
         MapperConfig(local_size_m=50.0)
     with pytest.raises(MapperConfigError, match="band"):
         MapperConfig(obstacle_min_height_m=2.0)
+
+
+def test_benchmark_reports_the_median() -> None:
+    """The benchmark helper runs a few updates and reports the median and its settings."""
+    result = benchmark_mapper(num_updates=3, warmup=1)
+    assert result["frame"] == "160x120" and result["local_size_cells"] == 480
+    assert result["num_categories"] == NUM_CATEGORIES and float(result["mapper_ms"]) > 0.0
