@@ -117,7 +117,9 @@ def generate_house(
             )
         )
     decor = wall_decor(layout, placed, rng, wall_h)
-    mesh = SceneMesh.concatenate([structure, decor, models_mesh([p.model for p in placed], ids)])
+    mesh = instance_contiguous(
+        SceneMesh.concatenate([structure, decor, models_mesh([p.model for p in placed], ids)])
+    )
     return Scene(
         scene_id=scene_id if scene_id is not None else f"house_{seed:06d}",
         mesh=mesh,
@@ -127,6 +129,28 @@ def generate_house(
         lighting=sample_lighting(rng),
         wall_height_m=wall_h,
         seed=seed,
+    )
+
+
+def instance_contiguous(mesh: SceneMesh) -> SceneMesh:
+    """The same mesh with vertices and faces reordered (stably) by instance id.
+
+    Each instance then occupies one contiguous vertex range and face range, structure first,
+    which is also the order :func:`fsenav.sim.gltf_io.load_scene` returns.
+    """
+    order = np.argsort(mesh.instance_ids, kind="stable")
+    inverse = np.empty_like(order)
+    inverse[order] = np.arange(len(order))
+    faces = inverse[mesh.faces]
+    faces = faces[np.argsort(mesh.instance_ids[mesh.faces[:, 0]], kind="stable")]
+    return SceneMesh(
+        positions=mesh.positions[order],
+        normals=mesh.normals[order],
+        colors=mesh.colors[order],
+        colors2=mesh.colors2[order],
+        pattern=mesh.pattern[order],
+        instance_ids=mesh.instance_ids[order],
+        faces=faces.astype(np.int32),
     )
 
 
