@@ -77,14 +77,14 @@ def test_tv_panels_and_screen() -> None:
     rng = np.random.default_rng(3)
     for _ in range(20):
         wall = build_furniture("tv", rng, "wall")
-        assert 0.5 <= wall.bbox[0][1] and wall.bbox[1][1] <= 1.5
+        assert wall.bbox[0][1] >= 0.5 and wall.bbox[1][1] <= 1.5
         stand = build_furniture("tv", rng, "stand")
         assert stand.bbox[0][1] == 0.0 and stand.bbox[1][1] + 0.6 <= 1.5 + 1e-9
         for m in (wall, stand):
             tall = (m.hi[:, 1] - m.lo[:, 1]) > 0.3  # panel-sized parts, not the foot
             screen = int(np.argmax(np.where(tall, m.hi[:, 2], -np.inf)))
             assert m.colors[screen].max() <= 0.1
-            w, h, d = m.size_xyz
+            w, _, d = m.size_xyz
             assert d < 0.3 and w > 2 * d
 
 

@@ -52,6 +52,7 @@ def test_files_named_and_no_temp_left(scene: Scene, tmp_path: Path) -> None:
         f"instance_{o.instance_id:04d}" for o in scene.objects
     }
     tscene = trimesh.load(path, force="scene", process=False)
+    assert isinstance(tscene, trimesh.Scene)
     assert "structure" in tscene.graph.nodes_geometry
     assert len(tscene.graph.nodes_geometry) == len(scene.objects) + 1
 
@@ -81,7 +82,7 @@ def test_failed_write_keeps_previous_files(
 
 def test_missing_files_raise(scene: Scene, tmp_path: Path) -> None:
     """A missing .glb or missing JSON raises a FsenavError whose one-line message names it."""
-    with pytest.raises(FsenavError, match="nope.glb"):
+    with pytest.raises(FsenavError, match=r"nope\.glb"):
         load_scene(tmp_path / "nope.glb")
     path = tmp_path / "h.glb"
     save_scene(scene, path)
@@ -96,7 +97,8 @@ def test_missing_files_raise(scene: Scene, tmp_path: Path) -> None:
     [
         "{not json",
         "[]",
-        '{"instances": [{"id": 1, "category": "spaceship", "bbox_min": [0,0,0], "bbox_max": [1,1,1]}]}',
+        '{"instances": [{"id": 1, "category": "spaceship", "bbox_min": [0, 0, 0],'
+        ' "bbox_max": [1, 1, 1]}]}',
         '{"instances": [{"id": 1}]}',
         '{"instances": [{"id": 1, "category": "chair"}, {"id": 1, "category": "bed"}]}',
         '{"instances": [], "doors": [{"room_a": 0}]}',
