@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from fsenav.core.actions import Action
 from fsenav.core.geometry import Pose2D, wrap_angle
 from fsenav.core.grid import GridSpec
 from fsenav.planning.distance_field import DistanceField, DistanceFieldCache, mask_digest
@@ -35,15 +36,6 @@ from fsenav.planning.errors import (
 )
 
 BoolArray = NDArray[np.bool_]
-
-
-class Action(IntEnum):
-    """Habitat's ObjectNav action ids (``turn_left`` increases the yaw)."""
-
-    STOP = 0
-    MOVE_FORWARD = 1
-    TURN_LEFT = 2
-    TURN_RIGHT = 3
 
 
 class PlannerCell(IntEnum):

@@ -19,26 +19,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import IntEnum
 
 import numpy as np
 from numpy.typing import NDArray
 
+from fsenav.core.actions import NUM_ACTIONS, Action
 from fsenav.core.geometry import forward_xz, wrap_angle
 from fsenav.sim.navigability import NavGrid
 
-
-class Action(IntEnum):
-    """Habitat's ObjectNav actions (the values are Habitat's action indices)."""
-
-    STOP = 0
-    MOVE_FORWARD = 1
-    TURN_LEFT = 2
-    TURN_RIGHT = 3
-
-
-NUM_ACTIONS = len(Action)
-"""Size of the discrete action space."""
+__all__ = [
+    "NUM_ACTIONS",
+    "Action",
+    "ActuationNoiseConfig",
+    "AgentState",
+    "KinematicsConfig",
+    "StepResult",
+    "step_agent",
+]
 
 
 @dataclass(frozen=True)
