@@ -7,6 +7,7 @@ import pytest
 
 from fsenav.frontier.candidates import (
     benchmark_frontier,
+    benchmark_maps,
     compute_frontier_candidates,
     frontier_candidates,
 )
@@ -173,3 +174,16 @@ def test_benchmark_reports_medians() -> None:
     result = benchmark_frontier(size_cells=160, repeats=2)
     assert result["map"] == "160x160" and float(result["frontier_ms"]) > 0.0
     assert {"extract_ms", "score_ms", "num_clusters", "num_valid"} <= result.keys()
+
+
+def test_narrow_band_march_gives_the_full_march_costs() -> None:
+    """Marching only as far as the targets need gives exactly the costs of a full march."""
+    explored, obstacle, agent = benchmark_maps(160, seed=3)
+    cfg = FrontierConfig()
+    targets = [c.candidate_ij for c in extract_frontiers(explored, obstacle, cfg)]
+    traversable = traversable_map(obstacle, agent, cfg)
+    full = geodesic_cost_field(traversable, agent, cfg)
+    narrow = geodesic_cost_field(traversable, agent, cfg, targets, reach_cells=4)
+    assert len(targets) >= 3
+    for i, j in targets:
+        assert narrow.cost_near_m(i, j, 4) == full.cost_near_m(i, j, 4)

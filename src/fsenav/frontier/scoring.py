@@ -125,8 +125,58 @@ def traversable_map(
     return free
 
 
+def _coarse_free(traversable: BoolArray, ds: int) -> BoolArray:
+    """Free coarse cells: any of their ``ds x ds`` map cells is free (the map is padded)."""
+    h, w = traversable.shape
+    padded = np.pad(traversable, ((0, -h % ds), (0, -w % ds)), constant_values=False)
+    hc, wc = padded.shape[0] // ds, padded.shape[1] // ds
+    free: BoolArray = np.asarray(padded.reshape(hc, ds, wc, ds).any(axis=(1, 3)))
+    return free
+
+
+def _windows(ij: Sequence[tuple[int, int]], ds: int, reach_cells: int) -> list[tuple[slice, slice]]:
+    """Coarse-cell windows within ``reach_cells`` map cells of each target."""
+    r = math.ceil(reach_cells / ds)
+    return [
+        (slice(max(i // ds - r, 0), i // ds + r + 1), slice(max(j // ds - r, 0), j // ds + r + 1))
+        for i, j in ij
+    ]
+
+
+def _reachable_windows(
+    free: BoolArray, agent: tuple[int, int], windows: list[tuple[slice, slice]]
+) -> list[tuple[slice, slice]]:
+    """The target windows that touch the agent's 4-connected free component."""
+    _, labels = cv2.connectedComponents(free.astype(np.uint8), connectivity=4)
+    mine = labels[agent]
+    return [w for w in windows if (labels[w] == mine).any()]
+
+
+def _initial_band(agent: tuple[int, int], windows: list[tuple[slice, slice]]) -> float:
+    """Narrow-band half-width: 1.5 x the farthest window centre's straight distance + 8."""
+    far = max(
+        math.hypot(0.5 * (r.start + r.stop) - agent[0], 0.5 * (c.start + c.stop) - agent[1])
+        for r, c in windows
+    )
+    return 1.5 * far + 8.0
+
+
+def _march(phi: NDArray[np.float64], blocked: BoolArray, band: float) -> FloatArray:
+    """Fast Marching distance (coarse cells) from the agent cell; ``inf`` where not reached."""
+    try:
+        solved = skfmm.distance(np.ma.MaskedArray(phi, blocked), dx=1.0, narrow=band)
+    except ValueError:  # no free neighbour: nothing but the agent's cell is reachable
+        return np.full(phi.shape, np.inf)
+    out: FloatArray = np.ma.filled(solved, np.inf).astype(np.float64) + 0.5
+    return out
+
+
 def geodesic_cost_field(
-    traversable: BoolArray, agent_ij: tuple[int, int], config: FrontierConfig
+    traversable: BoolArray,
+    agent_ij: tuple[int, int],
+    config: FrontierConfig,
+    targets_ij: Sequence[tuple[int, int]] | None = None,
+    reach_cells: int = 0,
 ) -> CostField:
     """Fast Marching distance from the agent over ``traversable`` (4-connected wavefront).
 
@@ -135,23 +185,35 @@ def geodesic_cost_field(
     opening walls thinner than ``ds`` cells, which the agent-radius dilation (>= 7 cells at the
     defaults) rules out. The distance error is below one coarse cell plus the grid's Fast
     Marching error.
+
+    With ``targets_ij``, only what those targets need is computed, exactly: targets outside the
+    agent's 4-connected free component are unreachable without marching, and the march stops
+    at a narrow band (1.5 x the farthest target's straight distance), doubled until every
+    other target is reached within ``reach_cells``. Fast Marching accepts cells in increasing
+    distance, so every value it returns is the full march's value; cells beyond are ``inf``.
     """
     ds = config.fmm_downsample
-    h, w = traversable.shape
-    padded = np.pad(traversable, ((0, -h % ds), (0, -w % ds)), constant_values=False)
-    hc, wc = padded.shape[0] // ds, padded.shape[1] // ds
-    free: BoolArray = np.asarray(padded.reshape(hc, ds, wc, ds).any(axis=(1, 3)))
-    ai, aj = agent_ij[0] // ds, agent_ij[1] // ds
-    free[ai, aj] = True
-    phi = np.ones((hc, wc), dtype=np.float64)
-    phi[ai, aj] = -1.0
-    dist = np.full((hc, wc), np.inf)
-    try:
-        solved = skfmm.distance(np.ma.MaskedArray(phi, ~free), dx=1.0)
-        dist = np.ma.filled(solved, np.inf).astype(np.float64) + 0.5
-    except ValueError:  # no free neighbour: nothing but the agent's cell is reachable
-        pass
-    dist[ai, aj] = 0.0
+    free = _coarse_free(traversable, ds)
+    agent = (agent_ij[0] // ds, agent_ij[1] // ds)
+    free[agent] = True
+    phi = np.ones(free.shape, dtype=np.float64)
+    phi[agent] = -1.0
+    band = 0.0  # skfmm: 0 = no narrow band, march everywhere
+    windows: list[tuple[slice, slice]] = []
+    if targets_ij is not None:
+        windows = _reachable_windows(free, agent, _windows(targets_ij, ds, reach_cells))
+        if not windows:
+            dist = np.full(free.shape, np.inf)
+            dist[agent] = 0.0
+            return CostField(distance_m=dist, downsample=ds)
+        band = _initial_band(agent, windows)
+    while True:
+        dist = _march(phi, ~free, band)
+        reached = all(np.isfinite(dist[w]).any() for w in windows)
+        if band == 0.0 or reached or band > sum(free.shape):
+            break
+        band *= 2.0
+    dist[agent] = 0.0
     return CostField(distance_m=dist * (ds * config.cell_m), downsample=ds)
 
 
@@ -232,10 +294,11 @@ def score_frontiers(
     agent = check_agent_ij(agent_ij, explored.shape)
     if not clusters:
         return []
-    field = geodesic_cost_field(traversable_map(obstacle, agent, cfg), agent, cfg)
     centres = [c.candidate_ij for c in clusters]
-    utilities = unknown_fraction(explored, centres, cfg.utility_radius_cells)
     reach_cells = math.ceil(cfg.agent_radius_cells)
+    traversable = traversable_map(obstacle, agent, cfg)
+    field = geodesic_cost_field(traversable, agent, cfg, centres, reach_cells)
+    utilities = unknown_fraction(explored, centres, cfg.utility_radius_cells)
     scored = []
     for cluster, utility in zip(clusters, utilities, strict=True):
         cost_m = field.cost_near_m(*cluster.candidate_ij, reach_cells)
