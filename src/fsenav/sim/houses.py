@@ -414,6 +414,15 @@ def _inner(cell: Rect, cfg: HouseConfig) -> tuple[float, float, float, float]:
 # --------------------------------------------------------------------------------------------
 
 
+SEAM_OVERLAP_M = 0.002
+"""Structure quads overlap their neighbours by this much (hidden inside walls) so that
+rasterised seams and T-junctions leave no pixel-wide cracks."""
+
+
+def _grown(rect: Rect, by: float) -> Rect:
+    return (rect[0] - by, rect[1] - by, rect[2] + by, rect[3] + by)
+
+
 class _Quads:
     """Collects vertical/horizontal quads with their appearance, then meshes them at once."""
 
@@ -492,6 +501,7 @@ def structure_mesh(
     for room in layout.rooms:
         floors.append(floor_look(rng, room.room_type))
         rect = (room.min_xz[0], room.min_xz[1], room.max_xz[0], room.max_xz[1])
+        rect = _grown(rect, SEAM_OVERLAP_M)
         q.horizontal(rect, 0.0, True, floors[-1])
         q.horizontal(rect, wall_h, False, ceiling)
         _room_walls(q, room, layout.doors, wall_look(rng, room.room_type), wall_h, door_h)
@@ -521,13 +531,14 @@ def _room_walls(
         if room.room_id in (d.room_a, d.room_b):
             c = d.center_xz[0] if d.axis == "x" else d.center_xz[1]
             openings[door_side(room, d)].append((c - d.width_m / 2, c + d.width_m / 2))
+    e = SEAM_OVERLAP_M
     for s, (axis, coord, (a, b), sign) in sides.items():
-        cursor = a
+        cursor = a - e
         for lo, hi in sorted(openings[s]):
-            q.vertical(axis, coord, (cursor, lo), (0.0, wall_h), sign, look)
-            q.vertical(axis, coord, (lo, hi), (door_h, wall_h), sign, look)
-            cursor = hi
-        q.vertical(axis, coord, (cursor, b), (0.0, wall_h), sign, look)
+            q.vertical(axis, coord, (cursor, lo + e), (0.0, wall_h), sign, look)
+            q.vertical(axis, coord, (lo - e, hi + e), (door_h - e, wall_h), sign, look)
+            cursor = hi - e
+        q.vertical(axis, coord, (cursor, b + e), (0.0, wall_h), sign, look)
 
 
 def _door_reveal(
@@ -538,14 +549,15 @@ def _door_reveal(
     half = door.width_m / 2
     if door.axis == "x":  # wall along x at z = cz; opening spans x
         across = (cz - t / 2, cz + t / 2)
-        q.vertical("x", cx - half, across, (0.0, door_h), 1.0, frame)
-        q.vertical("x", cx + half, across, (0.0, door_h), -1.0, frame)
+        q.vertical("x", cx - half, across, (0.0, door_h + SEAM_OVERLAP_M), 1.0, frame)
+        q.vertical("x", cx + half, across, (0.0, door_h + SEAM_OVERLAP_M), -1.0, frame)
         rect = (cx - half, across[0], cx + half, across[1])
     else:  # wall along z at x = cx; opening spans z
         across = (cx - t / 2, cx + t / 2)
-        q.vertical("z", cz - half, across, (0.0, door_h), 1.0, frame)
-        q.vertical("z", cz + half, across, (0.0, door_h), -1.0, frame)
+        q.vertical("z", cz - half, across, (0.0, door_h + SEAM_OVERLAP_M), 1.0, frame)
+        q.vertical("z", cz + half, across, (0.0, door_h + SEAM_OVERLAP_M), -1.0, frame)
         rect = (across[0], cz - half, across[1], cz + half)
+    rect = _grown(rect, SEAM_OVERLAP_M)
     q.horizontal(rect, 0.0, True, floor)
     q.horizontal(rect, door_h, False, frame)
 
