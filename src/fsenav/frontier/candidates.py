@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fsenav.frontier.extraction import (
+    DEFAULT_RANK_BY,
     DEFAULT_TOP_K,
     BoolArray,
     FrontierCluster,
@@ -71,7 +72,7 @@ def frontier_candidates(
     scored: Sequence[ScoredFrontier],
     map_shape: tuple[int, int],
     top_k: int = DEFAULT_TOP_K,
-    rank_by: RankBy = "cost_utility",
+    rank_by: RankBy = DEFAULT_RANK_BY,
 ) -> FrontierCandidates:
     """Write the ``top_k`` best scored frontiers into one-cell channels, best first.
 

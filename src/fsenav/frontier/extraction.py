@@ -37,6 +37,9 @@ DEFAULT_TOP_K: Final[int] = 4
 
 RankBy = Literal["cost_utility", "nearest"]
 
+DEFAULT_RANK_BY: Final[RankBy] = "cost_utility"
+"""FSE's ranking: highest cost-utility score first."""
+
 
 class FrontierInputError(FsenavError, ValueError):
     """A map or agent position given to the frontier code is malformed; the message names it."""
@@ -70,7 +73,7 @@ class FrontierConfig:
     """The cost field is computed on cells this many times coarser (1: exact resolution)."""
     top_k: int = DEFAULT_TOP_K
     """Frontier channels handed to the policy."""
-    rank_by: RankBy = "cost_utility"
+    rank_by: RankBy = DEFAULT_RANK_BY
     """``cost_utility``: highest S first (FSE); ``nearest``: lowest geodesic cost first
     (Yamauchi's classical frontier exploration)."""
 

@@ -25,6 +25,7 @@ import skfmm
 from numpy.typing import NDArray
 
 from fsenav.frontier.extraction import (
+    DEFAULT_RANK_BY,
     BoolArray,
     FrontierCluster,
     FrontierConfig,
@@ -240,7 +241,7 @@ def unknown_fraction(
 
 
 def rank_frontiers(
-    scored: Sequence[ScoredFrontier], by: RankBy = "cost_utility"
+    scored: Sequence[ScoredFrontier], by: RankBy = DEFAULT_RANK_BY
 ) -> list[ScoredFrontier]:
     """Best first: highest score (``cost_utility``) or lowest geodesic cost (``nearest``).
 
