@@ -7,6 +7,7 @@ from fsenav.frontier.candidates import (
     frontier_candidates,
 )
 from fsenav.frontier.extraction import (
+    DEFAULT_RANK_BY,
     DEFAULT_TOP_K,
     FrontierCluster,
     FrontierConfig,
@@ -23,6 +24,7 @@ from fsenav.frontier.scoring import (
 )
 
 __all__ = [
+    "DEFAULT_RANK_BY",
     "DEFAULT_TOP_K",
     "FrontierCandidates",
     "FrontierCluster",
