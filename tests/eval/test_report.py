@@ -57,3 +57,10 @@ def test_summary_and_per_category_table() -> None:
     table = markdown_table(by_cat, first_column="category")
     assert table.count("\n") == 4
     assert "| chair | 2 | 0.500 [" in table
+
+
+def test_intervals_stay_inside_the_metric_range() -> None:
+    """A spread-out distance sample never gets a negative lower bound."""
+    s = summarize([_rec(0, 0.0, 0.0), _rec(0, 0.0, 0.1), _rec(0, 0.0, 20.0)])
+    assert s["ci95"]["distance_to_goal"]["ci95_low"] == 0.0
+    assert s["ci95"]["spl"]["ci95_high"] <= 1.0

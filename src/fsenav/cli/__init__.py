@@ -18,9 +18,16 @@ Register = Callable[["argparse._SubParsersAction[argparse.ArgumentParser]"], Non
 
 def _subcommands() -> list[Register]:
     # Imported here so `fsenav --help` stays fast and one broken module names itself.
-    from fsenav.cli import bench, dataset, demo, seg, view
+    from fsenav.cli import bench, dataset, demo, evaluate, seg, view
 
-    return [demo.register, dataset.register, view.register, bench.register, seg.register]
+    return [
+        demo.register,
+        dataset.register,
+        view.register,
+        evaluate.register,
+        bench.register,
+        seg.register,
+    ]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -18,6 +18,14 @@ Z_95 = 1.959963984540054
 METRIC_KEYS: tuple[str, ...] = ("success", "spl", "soft_spl", "distance_to_goal")
 """Per-episode metrics the report summarises, in table order."""
 
+METRIC_RANGES: dict[str, tuple[float, float]] = {
+    "success": (0.0, 1.0),
+    "spl": (0.0, 1.0),
+    "soft_spl": (0.0, 1.0),
+    "distance_to_goal": (0.0, math.inf),
+}
+"""The values each metric can take (confidence intervals are clipped to them)."""
+
 
 @dataclass(frozen=True)
 class Interval:
@@ -42,8 +50,14 @@ def wilson_interval(successes: float, n: int) -> Interval:
     return Interval(p, max(0.0, centre - half), min(1.0, centre + half))
 
 
-def mean_interval(values: Sequence[float]) -> Interval:
-    """Mean and normal-approximation 95% interval (zero width for a single value)."""
+def mean_interval(
+    values: Sequence[float], low_bound: float = -math.inf, high_bound: float = math.inf
+) -> Interval:
+    """Mean and normal-approximation 95% interval (zero width for a single value).
+
+    The interval is clipped to ``[low_bound, high_bound]``, the range the metric can take
+    (SPL lies in [0, 1], distances are >= 0).
+    """
     n = len(values)
     if n == 0:
         return Interval(math.nan, math.nan, math.nan)
@@ -52,7 +66,7 @@ def mean_interval(values: Sequence[float]) -> Interval:
         return Interval(mean, mean, mean)
     var = sum((v - mean) ** 2 for v in values) / (n - 1)
     half = Z_95 * math.sqrt(var / n)
-    return Interval(mean, mean - half, mean + half)
+    return Interval(mean, max(low_bound, mean - half), min(high_bound, mean + half))
 
 
 def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -66,7 +80,10 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     intervals: dict[str, dict[str, float]] = {}
     for key in METRIC_KEYS:
         values = [float(r[key]) for r in records]
-        interval = wilson_interval(sum(values), n) if key == "success" else mean_interval(values)
+        if key == "success":
+            interval = wilson_interval(sum(values), n)
+        else:
+            interval = mean_interval(values, *METRIC_RANGES[key])
         summary[key] = interval.mean
         intervals[key] = interval.as_dict()
     extra = _shared_numeric_keys(records) - set(METRIC_KEYS)

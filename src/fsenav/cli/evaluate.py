@@ -1,0 +1,53 @@
+"""``fsenav eval``: run a method over a split and write per-episode results and tables."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from fsenav.cli.common import SubParsers, positive_int
+
+
+def register(sub: SubParsers) -> None:
+    from fsenav.eval.methods import METHODS
+
+    parser = sub.add_parser(
+        "eval",
+        help="evaluate a method: OUT/episodes.jsonl, OUT/summary.json, OUT/results.md",
+        description="Resumable: episodes already in OUT/episodes.jsonl are skipped.",
+    )
+    parser.add_argument("--method", required=True, help=f"one of: {', '.join(METHODS)}")
+    parser.add_argument(
+        "--split", default="val", help="split name of the committed dataset, or a dataset folder"
+    )
+    parser.add_argument(
+        "--dataset-dir", type=Path, default=Path("data/objectnav"), help="for bare split names"
+    )
+    parser.add_argument("--episodes", type=positive_int, help="only the first N episodes")
+    parser.add_argument("--workers", type=positive_int, default=2, help="parallel processes")
+    parser.add_argument("--seg", default="gt", help="segmenter: gt, learned, FILE.pt, module:fn")
+    parser.add_argument("--video", action="store_true", help="an MP4 per episode in OUT/videos")
+    parser.add_argument("--seed", type=int, default=0, help="run seed")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.set_defaults(func=_eval)
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from fsenav.eval.runner import EvalConfig, run_evaluation
+
+    config = EvalConfig(
+        method=args.method,
+        split=args.split,
+        out_dir=args.out,
+        dataset_dir=args.dataset_dir,
+        episodes=args.episodes,
+        workers=args.workers,
+        seg=args.seg,
+        video=args.video,
+        seed=args.seed,
+    )
+    summary = run_evaluation(config)
+    keys = ("method", "episodes", "success", "spl", "soft_spl", "distance_to_goal")
+    print(json.dumps({k: summary[k] for k in keys}))
+    return 0

@@ -1,0 +1,278 @@
+"""Run a method over a split's episodes in parallel processes, resumably.
+
+Results land in ``OUT/episodes.jsonl``, one JSON object per finished episode, appended and
+flushed by the parent process only (workers return records, never write), so an interrupted
+run keeps every finished episode and a rerun skips them. ``OUT/summary.json`` and
+``OUT/results.md`` are rewritten (atomically) at the end from the whole JSONL file.
+
+Each worker process owns one environment and one agent; episodes are handed out grouped by
+scene so a worker reuses its scene caches. Every episode gets its own agent seed derived from
+the run seed and the episode id, so results do not depend on which worker ran what.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import time
+import zlib
+from collections.abc import Iterator, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from fsenav.core.errors import FsenavError
+from fsenav.eval.report import markdown_table, summarize, summarize_by
+from fsenav.io.atomic import write_json_atomic, write_text_atomic
+
+DEFAULT_DATASET_DIR = Path("data/objectnav")
+"""Where a bare split name (``--split val``) is looked up: the committed dataset."""
+
+EPISODES_FILE = "episodes.jsonl"
+SUMMARY_FILE = "summary.json"
+TABLE_FILE = "results.md"
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One evaluation run."""
+
+    method: str
+    """A name of :data:`fsenav.eval.methods.METHODS`."""
+    split: str
+    """A split name of ``dataset_dir`` or a folder written by ``fsenav dataset generate``."""
+    out_dir: Path
+    """Where the JSONL, summary and table go."""
+    dataset_dir: Path = DEFAULT_DATASET_DIR
+    """Dataset folder for bare split names."""
+    episodes: int | None = None
+    """Evaluate only the first N episodes of the split (all by default)."""
+    workers: int = 2
+    """Parallel worker processes."""
+    seg: str = "gt"
+    """Segmenter spec (``gt``, ``learned``, a checkpoint, ``module:callable``)."""
+    video: bool = False
+    """Write an MP4 per episode under ``OUT/videos``."""
+    seed: int = 0
+    """Run seed (each episode's agent seed derives from it and the episode id)."""
+    width_px: int = 640
+    """Frame width (Habitat's 640x480 by default)."""
+    height_px: int = 480
+    """Frame height."""
+
+
+def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
+    """``(dataset folder, split name)`` for ``--split NAME|DIR``.
+
+    ``DIR`` may be a dataset folder holding one split, or a split folder itself
+    (``DIR/<name>.json.gz``).
+
+    Raises:
+        FsenavError: nothing matches (the message says what was looked for).
+    """
+    path = Path(split)
+    if path.is_dir():
+        if (path / f"{path.name}.json.gz").exists():
+            return path.parent, path.name
+        splits = sorted(p.name for p in path.iterdir() if (p / f"{p.name}.json.gz").exists())
+        if len(splits) == 1:
+            return path, splits[0]
+        raise FsenavError(
+            f"{path} holds {len(splits)} splits ({', '.join(splits) or 'none'}); "
+            "name the split folder itself"
+        )
+    if (dataset_dir / split / f"{split}.json.gz").exists():
+        return dataset_dir, split
+    raise FsenavError(
+        f"unknown split {split!r}: no folder of that name and no {dataset_dir / split}; "
+        "write one with `fsenav dataset generate`"
+    )
+
+
+def episode_seed(run_seed: int, episode_id: str) -> int:
+    """A stable per-episode seed (CRC32 of the id, offset by the run seed)."""
+    return (zlib.crc32(episode_id.encode("utf-8")) + 7919 * run_seed) % (2**31)
+
+
+def read_done(path: Path) -> list[dict[str, Any]]:
+    """Records already in a JSONL file; a torn last line (interrupted write) is dropped."""
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return records
+
+
+# ----------------------------------------------------------------------------- workers
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(config: EvalConfig, dataset_dir: str, split: str) -> None:
+    import torch
+
+    from fsenav.agent import AgentConfig
+    from fsenav.eval.methods import make_agent, needs_semantic_sensor
+    from fsenav.sim.env import EnvConfig, ObjectNavEnv
+
+    torch.set_num_threads(1)
+    env_cfg = EnvConfig(
+        width_px=config.width_px,
+        height_px=config.height_px,
+        semantic_sensor=needs_semantic_sensor(config.seg),
+    )
+    _WORKER["env"] = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
+    agent_cfg = AgentConfig(width_px=config.width_px, height_px=config.height_px)
+    _WORKER["agent"] = make_agent(config.method, config.seg, agent_cfg)
+    _WORKER["config"] = config
+
+
+def _run_one(index: int) -> dict[str, Any]:
+    env, agent, config = _WORKER["env"], _WORKER["agent"], _WORKER["config"]
+    obs, info = env.reset(options={"episode_index": index})
+    episode = env.episode
+    agent.reset(seed=episode_seed(config.seed, episode.episode_id))
+    recorder = _recorder(config, episode.episode_id)
+    start = time.perf_counter()
+    while True:
+        action = agent.act(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        if recorder is not None:
+            recorder.add(obs["rgb"], agent, episode.object_category, info)
+        if terminated or truncated:
+            break
+    if recorder is not None:
+        recorder.close()
+    return _record(episode, info, terminated, time.perf_counter() - start, env.config)
+
+
+def _recorder(config: EvalConfig, episode_id: str) -> Any:
+    if not config.video:
+        return None
+    from fsenav.viz.agent_view import EpisodeRecorder
+
+    return EpisodeRecorder(config.out_dir / "videos", episode_id)
+
+
+def _record(
+    episode: Any, info: dict[str, Any], stopped: bool, seconds: float, env_config: Any
+) -> dict[str, Any]:
+    return {
+        "episode_id": episode.episode_id,
+        "scene_id": episode.scene_id,
+        "object_category": episode.object_category,
+        "geodesic_distance": episode.info.geodesic_distance,
+        "success": float(info["success"]),
+        "spl": float(info["spl"]),
+        "soft_spl": float(info["soft_spl"]),
+        "distance_to_goal": float(info["distance_to_goal"]),
+        "success_no_stop": float(info["distance_to_goal"] < env_config.success_distance_m),
+        "called_stop": bool(stopped),
+        "steps": int(info["steps"]),
+        "path_length_m": float(info["path_length_m"]),
+        "collisions": int(info["collisions"]),
+        "seconds": round(seconds, 3),
+    }
+
+
+def _run_chunk(indices: Sequence[int]) -> list[dict[str, Any]]:
+    return [_run_one(i) for i in indices]
+
+
+# ----------------------------------------------------------------------------- parent
+
+
+def _pending_chunks(episodes: Sequence[Any], done_ids: set[str]) -> list[list[int]]:
+    """Indices of episodes still to run, one chunk per scene (scene caches stay warm)."""
+    by_scene: dict[str, list[int]] = {}
+    for index, ep in enumerate(episodes):
+        if ep.episode_id not in done_ids:
+            by_scene.setdefault(ep.scene_id, []).append(index)
+    chunks = []
+    for indices in by_scene.values():
+        chunks += [indices[k : k + 5] for k in range(0, len(indices), 5)]
+    return chunks
+
+
+def _results(
+    config: EvalConfig, dataset_dir: Path, split: str, chunks: list[list[int]]
+) -> Iterator[list[dict[str, Any]]]:
+    init_args = (config, str(dataset_dir), split)
+    if config.workers <= 1:
+        _init_worker(*init_args)
+        for chunk in chunks:
+            yield _run_chunk(chunk)
+        _WORKER["env"].close()
+        return
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(config.workers, initializer=_init_worker, initargs=init_args) as pool:
+        yield from pool.imap_unordered(_run_chunk, chunks)
+
+
+def run_evaluation(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
+    """Evaluate ``config.method`` and write the JSONL, summary and table; returns the summary."""
+    from fsenav.eval.methods import METHODS, UnknownMethodError
+    from fsenav.sim.episodes import load_split
+
+    if config.method not in METHODS:
+        raise UnknownMethodError(f"unknown method {config.method!r}; known: {', '.join(METHODS)}")
+    dataset_dir, split = resolve_split(config.split, config.dataset_dir)
+    episodes = load_split(dataset_dir, split)
+    if config.episodes is not None:
+        episodes = episodes[: config.episodes]
+    wanted = {ep.episode_id for ep in episodes}
+    config.out_dir.mkdir(parents=True, exist_ok=True)
+    jsonl = config.out_dir / EPISODES_FILE
+    done = [r for r in read_done(jsonl) if r.get("episode_id") in wanted]
+    chunks = _pending_chunks(episodes, {r["episode_id"] for r in done})
+    start = time.perf_counter()
+    bar = tqdm(
+        total=len(episodes), initial=len(done), desc=config.method, unit="ep", disable=not progress
+    )
+    with open(jsonl, "a", encoding="utf-8") as out:
+        for records in _results(config, dataset_dir, split, chunks):
+            for rec in records:
+                out.write(json.dumps(rec) + "\n")
+                done.append(rec)
+            out.flush()
+            os.fsync(out.fileno())
+            bar.update(len(records))
+            bar.set_postfix(SR=f"{sum(r['success'] for r in done) / len(done):.2f}")
+    bar.close()
+    return write_summary(config, split, done, time.perf_counter() - start)
+
+
+def write_summary(
+    config: EvalConfig, split: str, records: list[dict[str, Any]], seconds: float
+) -> dict[str, Any]:
+    """Write ``summary.json`` and ``results.md`` for ``records``; returns the summary."""
+    records = sorted(records, key=lambda r: r["episode_id"])
+    summary = summarize(records)
+    summary["method"] = config.method
+    summary["split"] = split
+    summary["seg"] = config.seg
+    summary["per_category"] = summarize_by(records, "object_category")
+    summary["seconds_this_run"] = round(seconds, 1)
+    summary["config"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()}
+    write_json_atomic(config.out_dir / SUMMARY_FILE, summary)
+    title = (
+        f"# {config.method} on {split} ({len(records)} episodes, segmentation: {config.seg})\n\n"
+    )
+    table = markdown_table({config.method: summary}, extra_columns=("success_no_stop",))
+    per_cat = markdown_table(summary["per_category"], first_column="category")
+    note = (
+        "\nSR, SPL, SoftSPL and DTG follow Habitat (success = STOP within 0.1 m of a goal view "
+        "point), with 95% intervals (Wilson for SR, normal for the rest). `success_no_stop` is "
+        "the reference code's looser count (within 0.1 m at the end, STOP not required).\n"
+    )
+    write_text_atomic(
+        config.out_dir / TABLE_FILE, title + table + "\n## Per category\n\n" + per_cat + note
+    )
+    return summary
