@@ -43,8 +43,9 @@ def register(sub: SubParsers) -> None:
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from fsenav.sim.episodes import generate_split
+    from fsenav.sim.episodes import generate_split, scene_seeds
 
+    scene_seeds(args.split, args.scenes, args.seed)  # bad split or seed: fail before any output
     bar = tqdm(total=args.scenes, desc=f"split {args.split}", unit="house")
 
     def progress(done: int, total: int, scene_id: str) -> None:

@@ -29,7 +29,6 @@ ranges (:data:`SPLIT_SEED_BASES`), so train and val never share a house.
 from __future__ import annotations
 
 import gzip
-import importlib
 import json
 import math
 import os
@@ -52,6 +51,8 @@ from fsenav.core.categories import (
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import heading_to_quaternion, quaternion_to_heading
 from fsenav.io.atomic import write_json_atomic
+from fsenav.sim.gltf_io import load_scene, save_scene
+from fsenav.sim.houses import GENERATOR_VERSION, generate_house
 from fsenav.sim.navigability import DistanceField, NavGrid, NavGridConfig, NoNavigableTargetError
 from fsenav.sim.scene import ObjectInstance, Scene
 
@@ -503,10 +504,14 @@ class SceneManifest:
     Attributes:
         scene_seeds: scene id -> house generator seed.
         scenes_dir: folder of the ``.glb`` files (absolute, resolved on read).
+        generator_version: :data:`fsenav.sim.houses.GENERATOR_VERSION` that made the houses.
+        path: the manifest file.
     """
 
     scene_seeds: dict[str, int]
     scenes_dir: Path
+    generator_version: int = GENERATOR_VERSION
+    path: Path | None = None
 
 
 def write_manifest(folder: Path, scene_seeds_by_id: dict[str, int], split: str, seed: int) -> None:
@@ -515,6 +520,7 @@ def write_manifest(folder: Path, scene_seeds_by_id: dict[str, int], split: str, 
         "split": split,
         "seed": seed,
         "generator": "fsenav.sim.houses.generate_house",
+        "generator_version": GENERATOR_VERSION,
         "scenes_dir": os.path.join("..", SCENES_FOLDER),
         "scenes": scene_seeds_by_id,
     }
@@ -532,11 +538,12 @@ def read_manifest(folder: Path | str) -> SceneManifest:
         doc = json.loads(path.read_text(encoding="utf-8"))
         scenes = {str(k): int(v) for k, v in doc["scenes"].items()}
         scenes_dir = (path.parent / str(doc.get("scenes_dir", f"../{SCENES_FOLDER}"))).resolve()
+        version = int(doc.get("generator_version", 1))
     except FileNotFoundError:
         raise EpisodeFileError(f"{path}: no such scene manifest") from None
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise EpisodeFileError(f"{path}: malformed scene manifest ({exc!r:.80})") from None
-    return SceneManifest(scenes, scenes_dir)
+    return SceneManifest(scenes, scenes_dir, version, path)
 
 
 def load_or_generate_scene(
@@ -555,12 +562,10 @@ def load_or_generate_scene(
     name = scene_name_of(scene_id)
     glb = Path(scenes_dir) / f"{name}.glb"
     if glb.exists():
-        scene: Scene = _sim_module("gltf_io").load_scene(glb)
-        return scene
+        return load_scene(glb)
     if house_seed is None:
         raise UnknownSceneError(f"scene {name!r}: no {glb} and no generator seed in a manifest")
-    generated: Scene = _sim_module("houses").generate_house(house_seed, scene_id=name)
-    return generated
+    return generate_house(house_seed, scene_id=name)
 
 
 class DatasetSceneLoader:
@@ -576,6 +581,12 @@ class DatasetSceneLoader:
         if not folder.is_dir():
             raise UnknownSplitError(f"{dataset_dir} has no split {split!r}")
         self.manifest = read_manifest(folder)
+        if self.manifest.generator_version != GENERATOR_VERSION:
+            raise EpisodeFileError(
+                f"{self.manifest.path}: houses made by generator version "
+                f"{self.manifest.generator_version}, this fsenav generates version "
+                f"{GENERATOR_VERSION}; regenerate the split with `fsenav dataset generate`"
+            )
 
     def __call__(self, scene_id: str) -> Scene:
         name = scene_name_of(scene_id)
@@ -910,15 +921,9 @@ def generate_split(
 
 
 def _default_scene_factory(house_seed: int, scene_id: str) -> Scene:
-    scene: Scene = _sim_module("houses").generate_house(house_seed, scene_id=scene_id)
+    scene: Scene = generate_house(house_seed, scene_id=scene_id)
     return scene
 
 
 def _save_glb(scene: Scene, path: Path) -> None:
-    _sim_module("gltf_io").save_scene(scene, path)
-
-
-def _sim_module(name: str) -> Any:
-    """``fsenav.sim.<name>``, imported on first use (house generation and glTF I/O are
-    heavy and only needed when a scene is built or saved)."""
-    return importlib.import_module(f"fsenav.sim.{name}")
+    save_scene(scene, path)

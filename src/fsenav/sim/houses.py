@@ -82,6 +82,12 @@ class Layout:
     doors: tuple[Door, ...]
 
 
+GENERATOR_VERSION = 1
+"""Version of the house generator's output. Bump it whenever a change makes some seed give a
+different house: dataset manifests record it, and houses are only regenerated from seeds by
+the same version (episodes would otherwise point at objects that are no longer there)."""
+
+
 def generate_house(
     seed: int, config: HouseConfig = HouseConfig(), scene_id: str | None = None
 ) -> Scene:

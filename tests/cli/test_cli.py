@@ -1,0 +1,151 @@
+"""Smoke tests of every fsenav subcommand with a tiny budget, and its bad-input exits."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fsenav.cli import main
+
+DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
+
+
+def _last_json(capsys: pytest.CaptureFixture[str]) -> dict:
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_dataset_generate_writes_a_split(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`dataset generate` writes the top file, one content file per house and the manifest."""
+    code = main(
+        [
+            "dataset",
+            "generate",
+            "--split",
+            "tune",
+            "--scenes",
+            "1",
+            "--episodes-per-scene",
+            "3",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 0
+    report = _last_json(capsys)
+    assert report["episodes"] == 3
+    assert (tmp_path / "tune" / "tune.json.gz").exists()
+    assert len(list((tmp_path / "tune" / "content").glob("*.json.gz"))) == 1
+
+
+def test_dataset_scenes_exports_glb(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`dataset scenes` writes a .glb and its semantic JSON, which `view --scene` reads."""
+    assert (
+        main(["dataset", "scenes", "--split", "tune", "--scenes", "1", "--out", str(tmp_path)]) == 0
+    )
+    glb = next(tmp_path.glob("*.glb"))
+    assert glb.with_suffix(".semantic.json").exists()
+    assert main(["view", "--scene", str(glb), "--size", "64x48", "--out", str(tmp_path / "v")]) == 0
+    assert (tmp_path / "v" / "house_map.png").stat().st_size > 10_000
+
+
+def test_view_of_an_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`view --dataset` draws the episode's map and sensor frames."""
+    code = main(
+        [
+            "view",
+            "--dataset",
+            str(DATASET),
+            "--split",
+            "val",
+            "--episode",
+            "3",
+            "--size",
+            "80x60",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 0
+    assert {p.name for p in tmp_path.iterdir()} == {"house_map.png", "frames.png"}
+
+
+def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`eval` writes JSONL, summary and table; a second run skips the finished episodes."""
+    args = [
+        "eval",
+        "--method",
+        "random-walk",
+        "--split",
+        str(DATASET / "val"),
+        "--episodes",
+        "2",
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path),
+    ]
+    assert main(args) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["episodes"] == 2 and set(summary["per_category"])
+    assert (tmp_path / "results.md").read_text().startswith("# random-walk")
+    assert main(args) == 0
+    assert len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 2
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["eval", "--method", "teleport", "--split", "val", "--out", "x"], "unknown method"),
+        (["eval", "--method", "frontier", "--split", "nosuchsplit", "--out", "x"], "unknown split"),
+        (
+            [
+                "dataset",
+                "generate",
+                "--split",
+                "bogus",
+                "--scenes",
+                "1",
+                "--episodes-per-scene",
+                "1",
+                "--out",
+                "x",
+            ],
+            "unknown split",
+        ),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(
+    args: list[str],
+    message: str,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Unknown names give exit code 2 and a single 'fsenav: error:' line."""
+    monkeypatch.chdir(tmp_path)
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fsenav: error:") and message in err[0]
+
+
+def test_malformed_episode_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A corrupt episode file is named in a one-line error."""
+    split = tmp_path / "val"
+    (split / "content").mkdir(parents=True)
+    (split / "val.json.gz").write_bytes(b"not gzip")
+    code = main(
+        ["eval", "--method", "frontier", "--split", str(split), "--out", str(tmp_path / "o")]
+    )
+    assert code == 2
+    assert "val.json.gz" in capsys.readouterr().err
+
+
+def test_demo_writes_video_and_pictures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`demo` with a tiny budget writes its video, map and JSON summary."""
+    assert main(["demo", "--size", "64x48", "--max-steps", "12", "--out", str(tmp_path)]) == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"tour.mp4", "tour_map.png", "tour.json"} <= names

@@ -1,0 +1,56 @@
+"""The committed val split (data/objectnav) matches the houses its manifest regenerates."""
+
+from __future__ import annotations
+
+import gzip
+import json
+from pathlib import Path
+
+import numpy as np
+
+from fsenav.sim.episodes import (
+    DatasetSceneLoader,
+    generate_split,
+    load_split,
+    read_manifest,
+    scene_seeds,
+)
+from fsenav.sim.navigability import NavGrid
+
+DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
+
+
+def test_split_has_ten_houses_and_two_hundred_balanced_episodes() -> None:
+    """10 val houses x 20 episodes, every goal category present, house seeds of the val range."""
+    episodes = load_split(DATASET, "val")
+    manifest = read_manifest(DATASET / "val")
+    assert len(episodes) == 200
+    assert sorted(manifest.scene_seeds.values()) == scene_seeds("val", 10, 0)
+    counts = {
+        c: sum(e.object_category == c for e in episodes)
+        for c in {e.object_category for e in episodes}
+    }
+    assert len(counts) == 6 and min(counts.values()) >= 20
+
+
+def test_goals_and_starts_agree_with_regenerated_houses() -> None:
+    """For two houses: every goal object exists with its category, every start is navigable."""
+    episodes = load_split(DATASET, "val")
+    loader = DatasetSceneLoader(DATASET, "val")
+    for scene_id in sorted({e.scene_id for e in episodes})[:2]:
+        scene = loader(scene_id)
+        grid = NavGrid.from_scene(scene)
+        for ep in (e for e in episodes if e.scene_id == scene_id):
+            assert grid.is_navigable(ep.start_position[0], ep.start_position[2])
+            for goal in ep.goals:
+                assert scene.object_by_id(goal.object_id).category == ep.object_category
+
+
+def test_regeneration_reproduces_the_committed_files(tmp_path: Path) -> None:
+    """Running the documented command again for the first house gives the same episodes."""
+    generate_split("val", 1, 20, 0, tmp_path)
+    name = "content/house_1000000.json.gz"
+    fresh = json.loads(gzip.decompress((tmp_path / "val" / name).read_bytes()))
+    committed = json.loads(gzip.decompress((DATASET / "val" / name).read_bytes()))
+    assert fresh["episodes"] == committed["episodes"]
+    np.testing.assert_equal(fresh["goals_by_category"], committed["goals_by_category"])

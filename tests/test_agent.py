@@ -1,0 +1,111 @@
+"""NavAgent end to end in the embedded simulator, and its input checks."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fsenav.agent import AgentConfig, NavAgent, RandomWalkAgent
+from fsenav.core.observations import ObservationFieldError
+from fsenav.perception.segmenter import GroundTruthSegmenter
+from fsenav.policy.classical import NearestFrontierSelector
+from fsenav.sim.env import EnvConfig, ObjectNavEnv
+from fsenav.sim.episodes import load_split
+
+SIZE = {"width_px": 160, "height_px": 120}
+DATASET = Path(__file__).resolve().parents[1] / "data" / "objectnav"
+EPISODES = load_split(DATASET, "val")
+EASY = min(range(len(EPISODES)), key=lambda i: EPISODES[i].info.geodesic_distance)
+
+
+@pytest.fixture(scope="module")
+def env() -> Iterator[ObjectNavEnv]:
+    e = ObjectNavEnv.from_dataset(DATASET, "val", EnvConfig(semantic_sensor=True, **SIZE))
+    yield e
+    e.close()
+
+
+def _frontier_agent() -> NavAgent:
+    return NavAgent(
+        NearestFrontierSelector(), GroundTruthSegmenter(), AgentConfig(downsample=1, **SIZE)
+    )
+
+
+def _run(env: ObjectNavEnv, agent: NavAgent | RandomWalkAgent, index: int) -> dict:
+    obs, info = env.reset(options={"episode_index": index})
+    agent.reset(seed=0)
+    while True:
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+        if terminated or truncated:
+            return info
+
+
+def test_frontier_baseline_succeeds_on_an_easy_episode(env: ObjectNavEnv) -> None:
+    """The classical frontier agent finds the goal of the val split's shortest episode and
+    calls STOP within 0.1 m of a view point (Habitat's success)."""
+    info = _run(env, _frontier_agent(), EASY)
+    assert info["success"] == 1.0
+    assert info["distance_to_goal"] < 0.1
+    assert 0.0 < info["spl"] <= 1.0
+
+
+def test_random_walk_fails_the_same_episode(env: ObjectNavEnv) -> None:
+    """Uniform random actions (STOP included) do not succeed on it, for several seeds."""
+    for seed in range(3):
+        agent = RandomWalkAgent(seed)
+        assert _run(env, agent, EASY)["success"] == 0.0
+
+
+def test_agent_builds_a_map_and_a_goal(env: ObjectNavEnv) -> None:
+    """After a few steps the map holds explored and obstacle cells, and a goal exists."""
+    agent = _frontier_agent()
+    obs, _ = env.reset(options={"episode_index": EASY})
+    agent.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = env.step(agent.act(obs))
+    local = agent.mapper.local_map
+    assert local[1].sum() > 100 and local[0].sum() > 10
+    snap = agent.snapshot
+    assert snap.step == 3 and snap.goal is not None and len(snap.trajectory_xy) == 3
+
+
+def test_same_seed_same_actions(env: ObjectNavEnv) -> None:
+    """Two runs of the agent on the same episode with the same seed take the same actions."""
+    runs = []
+    for _ in range(2):
+        agent = _frontier_agent()
+        obs, _ = env.reset(options={"episode_index": EASY})
+        agent.reset(seed=5)
+        actions = []
+        for _ in range(15):
+            actions.append(agent.act(obs))
+            obs, *_ = env.step(actions[-1])
+        runs.append(actions)
+    assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("depth", np.full((120, 160, 1), np.nan, np.float32), "NaN"),
+        ("depth", np.full((120, 160, 1), 3.0, np.float32), "outside"),
+        ("rgb", np.zeros((120, 160, 3), np.float32), "uint8"),
+        ("rgb", np.zeros((60, 80, 3), np.uint8), "shape"),
+        ("objectgoal", np.array([9]), "objectgoal"),
+    ],
+)
+def test_bad_observations_name_the_field(
+    env: ObjectNavEnv, field: str, value: np.ndarray, message: str
+) -> None:
+    """A wrong shape, dtype or value raises an error naming the field; the map is untouched."""
+    agent = _frontier_agent()
+    obs, _ = env.reset(options={"episode_index": EASY})
+    agent.reset()
+    bad = dict(obs, **{field: value})
+    with pytest.raises(ObservationFieldError, match=message) as err:
+        agent.act(bad)
+    assert field in str(err.value)
+    assert agent.mapper.local_map.sum() == 0
