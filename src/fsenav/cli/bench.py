@@ -18,6 +18,10 @@ def register(sub: SubParsers) -> None:
     sim.add_argument("--env-steps", type=positive_int, default=300, help="env.step calls")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.set_defaults(func=_bench_sim)
+    agent = targets.add_parser("agent", help="mapper, frontiers, planner, whole act() calls")
+    agent.add_argument("--episodes", type=positive_int, default=4, help="val episodes timed")
+    agent.add_argument("--json", action="store_true", help="print one JSON object")
+    agent.set_defaults(func=_bench_agent)
 
 
 def _print(result: dict[str, Any], as_json: bool) -> None:
@@ -35,4 +39,11 @@ def _bench_sim(args: argparse.Namespace) -> int:
 
     config = SimBenchConfig(houses=args.houses, frames=args.frames, env_steps=args.env_steps)
     _print(run_sim_benchmark(config), args.json)
+    return 0
+
+
+def _bench_agent(args: argparse.Namespace) -> int:
+    from fsenav.bench.agent_bench import AgentBenchConfig, run_agent_benchmark
+
+    _print(run_agent_benchmark(AgentBenchConfig(episodes=args.episodes)), args.json)
     return 0

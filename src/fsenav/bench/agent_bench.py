@@ -1,0 +1,74 @@
+"""Agent speed: mapper, frontier extraction + scoring, planner, and whole ``act()`` calls.
+
+Component figures come from each component's own benchmark (medians over synthetic inputs at
+the sizes the issue fixes: 160x120 processed frames, a 480x480 local map, 16 categories).
+``agent_steps_per_s`` times complete :meth:`NavAgent.act` calls with ground-truth
+semantics on committed val episodes at Habitat's 640x480, rendering excluded.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+DEFAULT_DATASET = Path(__file__).resolve().parents[3] / "data" / "objectnav"
+
+
+@dataclass(frozen=True)
+class AgentBenchConfig:
+    """How much :func:`run_agent_benchmark` measures."""
+
+    episodes: int = 4
+    """Val episodes whose ``act()`` calls are timed."""
+    max_steps: int = 150
+    """Steps per episode at most."""
+    dataset_dir: Path = DEFAULT_DATASET
+    """Dataset holding the val split."""
+
+
+def _agent_step_times(config: AgentBenchConfig) -> list[float]:
+    from fsenav.agent import NavAgent
+    from fsenav.perception.segmenter import GroundTruthSegmenter
+    from fsenav.policy.classical import NearestFrontierSelector
+    from fsenav.sim.env import EnvConfig, ObjectNavEnv
+
+    env = ObjectNavEnv.from_dataset(config.dataset_dir, "val", EnvConfig(semantic_sensor=True))
+    agent = NavAgent(NearestFrontierSelector(), GroundTruthSegmenter())
+    times: list[float] = []
+    for index in range(config.episodes):
+        obs, _ = env.reset(options={"episode_index": index * 20})
+        agent.reset(seed=index)
+        for _ in range(config.max_steps):
+            t0 = time.perf_counter()
+            action = agent.act(obs)
+            times.append(time.perf_counter() - t0)
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    env.close()
+    return times
+
+
+def run_agent_benchmark(config: AgentBenchConfig = AgentBenchConfig()) -> dict[str, Any]:
+    """Measure the agent and return one flat dict of medians (see the module docstring)."""
+    from fsenav.frontier import benchmark_frontier
+    from fsenav.mapping import benchmark_mapper
+    from fsenav.planning.benchmark import benchmark_planner
+
+    mapper = benchmark_mapper()
+    frontier = benchmark_frontier()
+    planner = benchmark_planner()
+    times = _agent_step_times(config)
+    median = statistics.median(times)
+    return {
+        "mapper_ms": mapper["mapper_ms"],
+        "frontier_ms": frontier["frontier_ms"],
+        "planner_ms": planner["planner_ms"],
+        "agent_step_ms": 1e3 * median,
+        "agent_step_p90_ms": 1e3 * sorted(times)[int(0.9 * (len(times) - 1))],
+        "agent_steps_per_s": 1.0 / median,
+        "agent_steps_timed": len(times),
+    }
