@@ -174,3 +174,13 @@ def test_cli_train_then_eval_prints_json_last(
     assert {"miou", "miou_goal", "per_category_iou"} <= set(report)
     assert set(report["per_category_iou"]) >= set(GOAL_CATEGORIES)
     assert report["frames"] == 12
+
+
+def test_cli_eval_of_an_unknown_split_is_a_user_error(tmp_path: Path) -> None:
+    """`seg eval --split <neither a split nor a folder>` fails as a user error (exit code 2)."""
+    argv = ["seg", "eval", "--split", str(tmp_path / "absent"), "--checkpoint", "gt", "--json"]
+    try:
+        code = _cli(argv)
+    except FsenavError as err:  # the local parser does not turn errors into exit codes
+        code = err.exit_code
+    assert code == 2

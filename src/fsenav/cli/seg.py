@@ -71,7 +71,8 @@ def _add_train(sub: Any) -> None:
 def _add_eval(sub: Any) -> None:
     p = sub.add_parser("eval", help="IoU of a segmenter on a split's houses or a dataset folder")
     p.add_argument("--split", default="val",
-                   help="split name (rendered on the fly) or a dataset folder")  # fmt: skip
+                   help="split name (its houses rendered on the fly; a name wins over a "
+                        "folder of that name) or a dataset folder")  # fmt: skip
     p.add_argument("--checkpoint", default=None,
                    help="checkpoint .pt, or a segmenter spec (gt, module:callable); "
                         "default: the committed checkpoint")  # fmt: skip
@@ -145,11 +146,13 @@ def _eval_frames(args: argparse.Namespace) -> Any:
         load_dataset,
         parse_size,
     )
+    from fsenav.sim.episodes import SPLIT_SEED_BASES
 
-    if Path(args.split).is_dir():
+    if args.split not in SPLIT_SEED_BASES:
+        if not Path(args.split).is_dir():
+            known = ", ".join(SPLIT_SEED_BASES)
+            raise FsenavError(f"--split {args.split!r} is neither a split ({known}) nor a folder")
         return [load_dataset(args.split)[1]]
-    if "/" in args.split:
-        raise FsenavError(f"dataset folder {args.split} does not exist")
     w, h = parse_size(args.size)
     config = SegDatasetConfig(
         split=args.split,

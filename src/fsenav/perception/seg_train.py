@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.categories import CATEGORIES, GOAL_CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
+from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.perception.rednet import RedNet, RedNetConfig
 from fsenav.perception.seg_dataset import AugmentConfig, FrameBatch, augment_batch, load_dataset
 from fsenav.perception.segmenter import DepthFormat, Segmenter, save_checkpoint
@@ -226,8 +227,6 @@ def _save(run: _Run) -> Path:
         "last_loss": run.state.last_loss,
     }
     path = save_checkpoint(run.out / "model.pt", run.model, frame_size_px=size, extra=resolved)
-    from fsenav.io.atomic import atomic_path, write_json_atomic
-
     write_json_atomic(run.out / "model.json", resolved)
     train_state = {
         "model": run.model.state_dict(),
@@ -255,8 +254,11 @@ def _restore(run: _Run) -> None:
     run.model.load_state_dict(saved["model"])
     run.optimizer.load_state_dict(saved["optimizer"])
     run.scheduler.load_state_dict(saved["scheduler"])
-    run.generator.set_state(saved["generator"])
-    run.state = _State(**saved["state"])
+    run.generator.set_state(saved["generator"].cpu())
+    state = saved["state"]
+    if state["permutation"] is not None:
+        state["permutation"] = state["permutation"].cpu()
+    run.state = _State(**state)
 
 
 def _next_batch(run: _Run) -> NDArray[np.int64]:

@@ -220,7 +220,7 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
     if not path.is_file():
         raise CheckpointError(
             f"no segmentation checkpoint at {path}; train one with `fsenav seg train` "
-            "or use the ground-truth segmenter (--seg gt)"
+            "or use the ground-truth segmenter ('gt')"
         )
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
