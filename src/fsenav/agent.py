@@ -48,6 +48,7 @@ from fsenav.planning import (
     PlanStep,
 )
 from fsenav.policy.base import GlobalStepContext, GoalSelector, LongTermGoal, NoGoalAvailableError
+from fsenav.policy.classical import RandomSampleSelector
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,11 @@ class AgentConfig:
     """Low-level steps between two decisions of the goal selector (paper: 25)."""
     target_min_cells: int = 2
     """Target cells needed on the map before the agent heads for the object."""
+    reached_goal_exclusion_m: float = 1.0
+    """A frontier or sampled goal that was reached or found unreachable is never chosen again
+    within this radius. The camera cannot see the floor closer than ~1.4 m (its vertical field
+    of view), so a reached frontier often stays a frontier; without this the agent would pick
+    it forever."""
     seed: int = 0
     """Seed of the agent's random choices (per episode: ``seed + episode counter``)."""
     mapper: MapperConfig = field(default_factory=MapperConfig)
@@ -145,6 +151,7 @@ class NavAgent:
         self.mapper = SemanticMapper(self.config.mapper)
         self.planner = LocalPlanner(self.config.planner)
         self._intrinsics = self.config.processing_intrinsics
+        self._fallback = RandomSampleSelector()
         self._episodes = 0
         self.reset()
 
@@ -172,9 +179,31 @@ class NavAgent:
         self._cands_ij = np.full((self.config.frontier.top_k, 2), -1, np.int64)
         self._cands_mask = np.zeros(self.config.frontier.top_k, bool)
         self._trajectory: list[tuple[float, float]] = []
+        self._pose_now: Pose2D | None = None
+        self._cat_id = 0
+        self._map_version = 0
+        self._context: GlobalStepContext | None = None
+        self._context_version = -1
+        g = self.config.mapper.global_size_cells
+        self._excluded = np.zeros((g, g), bool)
 
     def act(self, observations: Mapping[str, np.ndarray]) -> int:
-        """One discrete action (Habitat id) for the current observation."""
+        """One discrete action (Habitat id) for the current observation.
+
+        Equivalent to :meth:`observe` followed by :meth:`decide`.
+        """
+        self.observe(observations)
+        return self.decide()
+
+    # ------------------------------------------------------------------ driven from outside
+
+    def observe(self, observations: Mapping[str, np.ndarray]) -> None:
+        """Steps 1-4 of :meth:`act`: check, segment and fuse one observation into the map.
+
+        A host that chooses long-term goals itself (the global-policy training env) calls
+        ``observe``, then reads :meth:`needs_global_goal` / :meth:`global_step_context`,
+        may call :meth:`set_long_term_goal`, and finally :meth:`decide`.
+        """
         spec = self.config.observation_spec
         check_observations(observations, spec)
         small = self._downsample(observations)
@@ -188,11 +217,81 @@ class NavAgent:
         self.mapper.update(self._depth_metres(small["depth"]), scores, pose, self._intrinsics)
         self._trajectory.append((pose.x_m, pose.y_m))
         task = int(np.asarray(observations["objectgoal"]).reshape(-1)[0])
-        action = self._decide(category_id(goal_category_name(task)), pose)
+        self._pose_now = pose
+        self._cat_id = category_id(goal_category_name(task))
+        self._map_version += 1
+
+    def decide(self) -> int:
+        """Steps 5-6 of :meth:`act` on the last observed map: the next discrete action.
+
+        Raises:
+            RuntimeError: :meth:`observe` was not called since the last decision.
+        """
+        pose = self._require_observed()
+        action = self._decide(self._cat_id, pose)
         self._prev_pose, self._last_action = pose, int(action)
+        self._pose_now = None
         self._step += 1
         self._goal_age += 1
         return int(action)
+
+    def needs_global_goal(self) -> bool:
+        """Whether the next :meth:`decide` would ask the goal selector for a goal.
+
+        False while the target category is on the map (the agent then heads for it whatever
+        the selector says, paper III.D); otherwise True when there is no goal, the goal was
+        reached, or ``global_step_interval`` decisions have passed since it was set.
+        """
+        self._require_observed()
+        return self._object_goal(self._cat_id) is None and self._needs_new_goal()
+
+    def target_on_map(self) -> bool:
+        """Whether the target category is on the local map (the agent heads for it)."""
+        self._require_observed()
+        return self._object_goal(self._cat_id) is not None
+
+    def global_step_context(self) -> GlobalStepContext:
+        """What a goal selector sees now: local map, frontiers, top-k candidates (cached per
+        observation, so a host and :meth:`decide` share one frontier computation)."""
+        pose = self._require_observed()
+        if self._context is not None and self._context_version == self._map_version:
+            return self._context
+        explored, obstacle = self._local_masks()
+        agent_ij = self.mapper.agent_local_ij()
+        cfg = self.config.frontier
+        clusters = extract_frontiers(explored, obstacle, cfg)
+        scored = score_frontiers(clusters, explored, obstacle, agent_ij, cfg)
+        cands = frontier_candidates(scored, explored.shape, cfg.top_k, "cost_utility")
+        self._cands_ij, self._cands_mask = cands.cells_ij.copy(), cands.mask.copy()
+        self._context = GlobalStepContext(
+            local_map=self.mapper.local_map,
+            explored=explored,
+            obstacle=obstacle,
+            local_grid=self.mapper.local_grid,
+            local_offset_ij=self.mapper.local_offset_ij,
+            agent_local_ij=agent_ij,
+            agent_yaw_rad=pose.yaw_rad,
+            goal_category_id=self._cat_id,
+            frontiers=scored,
+            candidates=cands,
+            rng=self.rng,
+        )
+        self._context_version = self._map_version
+        return self._context
+
+    def set_long_term_goal(self, goal: LongTermGoal | None) -> None:
+        """Replace the long-term goal (global cells) chosen by a host; restarts its age.
+
+        ``None`` clears it: the next :meth:`decide` then asks the selector (and turns in
+        place if that finds nothing). A target on the map still takes precedence.
+        """
+        self._goal = goal
+        self._goal_age = 0
+
+    def _require_observed(self) -> Pose2D:
+        if self._pose_now is None:
+            raise RuntimeError("NavAgent: call observe() before decide() / global_step_context()")
+        return self._pose_now
 
     # ------------------------------------------------------------------ state for viz
 
@@ -246,26 +345,7 @@ class NavAgent:
         return LongTermGoal(cells + offset, "object")
 
     def _select(self, cat_id: int, pose: Pose2D) -> LongTermGoal | None:
-        explored, obstacle = self._local_masks()
-        agent_ij = self.mapper.agent_local_ij()
-        cfg = self.config.frontier
-        clusters = extract_frontiers(explored, obstacle, cfg)
-        scored = score_frontiers(clusters, explored, obstacle, agent_ij, cfg)
-        cands = frontier_candidates(scored, explored.shape, cfg.top_k, "cost_utility")
-        self._cands_ij, self._cands_mask = cands.cells_ij.copy(), cands.mask.copy()
-        context = GlobalStepContext(
-            local_map=self.mapper.local_map,
-            explored=explored,
-            obstacle=obstacle,
-            local_grid=self.mapper.local_grid,
-            local_offset_ij=self.mapper.local_offset_ij,
-            agent_local_ij=agent_ij,
-            agent_yaw_rad=pose.yaw_rad,
-            goal_category_id=cat_id,
-            frontiers=scored,
-            candidates=cands,
-            rng=self.rng,
-        )
+        context = self.global_step_context()
         try:
             return self.selector.select(context)
         except NoGoalAvailableError:
@@ -292,9 +372,10 @@ class NavAgent:
     def _needs_new_goal(self) -> bool:
         if self._goal is None or self._goal.kind == "object":
             return True
-        if self._goal_age >= self.config.global_step_interval:
+        if self._plan is not None and self._plan.reached_goal:
+            self._exclude(self._goal)
             return True
-        return self._plan is not None and self._plan.reached_goal
+        return self._goal_age >= self.config.global_step_interval
 
     def _decide(self, cat_id: int, pose: Pose2D) -> Action:
         target = self._object_goal(cat_id)
@@ -311,7 +392,9 @@ class NavAgent:
                 return self._plan.action
             except (GoalUnreachableError, EmptyGoalError):
                 # An unreachable object or frontier: explore elsewhere, else turn in place.
-                self._goal = self._select(cat_id, pose) if self._goal.kind == "object" else None
+                if self._goal.kind != "object":
+                    self._exclude(self._goal)
+                self._goal = self._select(cat_id, pose)
                 self._goal_age = 0
         self._plan = None
         return Action.TURN_LEFT
