@@ -260,7 +260,11 @@ class NavAgent:
         agent_ij = self.mapper.agent_local_ij()
         cfg = self.config.frontier
         clusters = extract_frontiers(explored, obstacle, cfg)
-        scored = score_frontiers(clusters, explored, obstacle, agent_ij, cfg)
+        scored = [
+            f
+            for f in score_frontiers(clusters, explored, obstacle, agent_ij, cfg)
+            if not self._is_excluded(f.candidate_ij)
+        ]
         cands = frontier_candidates(scored, explored.shape, cfg.top_k, "cost_utility")
         self._cands_ij, self._cands_mask = cands.cells_ij.copy(), cands.mask.copy()
         self._context = GlobalStepContext(
@@ -349,7 +353,25 @@ class NavAgent:
         try:
             return self.selector.select(context)
         except NoGoalAvailableError:
+            pass
+        try:  # no frontier left: the map is explored, wander to random explored places
+            return self._fallback.select(context)
+        except NoGoalAvailableError:
             return None
+
+    def _is_excluded(self, local_ij: tuple[int, int]) -> bool:
+        gi, gj = self.mapper.local_to_global_ij(*local_ij)
+        return bool(self._excluded[gi, gj])
+
+    def _exclude(self, goal: LongTermGoal) -> None:
+        """Never choose again the cells around a reached or unreachable exploration goal."""
+        r = max(1, round(self.config.reached_goal_exclusion_m / self.config.mapper.cell_m))
+        disk = cv2.circle(np.zeros((2 * r + 1, 2 * r + 1), np.uint8), (r, r), r, 1, -1) > 0
+        g = self._excluded.shape[0]
+        for i, j in goal.cells_global_ij[:1]:
+            i0, i1, j0, j1 = max(i - r, 0), min(i + r + 1, g), max(j - r, 0), min(j + r + 1, g)
+            self._excluded[i0:i1, j0:j1] |= disk[i0 - i + r : i1 - i + r, j0 - j + r : j1 - j + r]
+        self._context = None  # the cached frontiers may hold the excluded one
 
     def _goal_mask(self, goal: LongTermGoal) -> NDArray[np.bool_]:
         n = self.config.mapper.local_size_cells
