@@ -279,6 +279,32 @@ def test_goal_spot_candidates_and_waypoint_are_drawn() -> None:
             assert orange[y - 14 : y + 15, x - 14 : x + 15].any() == bool(valid), k
 
 
+def test_object_goal_is_haloed_blue_and_keeps_its_colour() -> None:
+    """An object goal gets a blue outline around its cells, which keep their palette colour;
+    the stale frontier candidates are not drawn."""
+    n = 100
+    local = empty_map(n)
+    local[EXPLORED_CHANNEL] = 1.0
+    local[map_channel(category_id("chair")), 40:46, 70:76] = 1.0
+    cells = np.argwhere(local[map_channel(category_id("chair"))] > 0)
+    goal = LongTermGoal(cells.astype(np.int64), "object")
+    cands = np.array([[20, 20], [-1, -1], [-1, -1], [-1, -1]], np.int64)
+    agent = fake_agent(
+        n, goal=goal, candidates_ij=cands, candidates_mask=np.array([1, 0, 0, 0], bool)
+    )
+    agent.mapper.local_map = frozen(local)
+    height = 400 + TITLE_BAND_PX
+    frame = agent_frame(np.zeros((height, 4, 3), np.uint8), agent, "chair", None, None, height)
+    panel = frame[TITLE_BAND_PX:, 4 : 4 + 400]
+    view = MapView.whole(n, 400)
+    cx, cy = np.round(map_to_display([43.0, 73.0], view)).astype(int)
+    assert tuple(panel[cy, cx]) == CATEGORY_COLORS["chair"]
+    blue = color_mask(panel, GOAL_RGB, tol=40)
+    box = blue[cy - 25 : cy + 26, cx - 25 : cx + 26]
+    assert box.sum() > 50 and blue.sum() == box.sum()
+    assert not color_mask(panel, CANDIDATE_RGB, tol=40).any()
+
+
 def test_frame_keeps_rgb_and_height() -> None:
     """The RGB is the frame's left part, unchanged; the frame is height_px tall."""
     rng = np.random.default_rng(0)

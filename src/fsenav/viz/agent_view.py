@@ -351,15 +351,16 @@ def draw_goal(
     kind: str,
     view: MapView,
 ) -> None:
-    """Draw the long-term goal: a blue spot at its cells' centre; object cells get a blue halo.
+    """Draw the long-term goal: a blue spot at its cells' centre, or for an object a blue halo.
 
-    The halo (a white band around a blue line, just outside the cells) keeps the goal
-    visible whatever the category's own palette colour is (``bed`` is blue too).
+    The halo (a blue line in a white band just outside the cells) leaves the object's own
+    colour visible and stands out whatever that colour is (``bed`` is blue too).
     """
     if len(cells_local_ij) == 0:
         return
     if kind == "object":
         _draw_object_halo(img, np.asarray(cells_local_ij, np.int64), view)
+        return
     centre = map_to_display(np.asarray(cells_local_ij, np.float64).mean(axis=0) + 0.5, view)
     r = max(5.0, view.size_px / 80)
     _circle(img, centre, r + 2.0, (255, 255, 255), -1)
