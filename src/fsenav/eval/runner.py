@@ -143,13 +143,13 @@ def _run_one(index: int) -> dict[str, Any]:
     start = time.perf_counter()
     while True:
         action = agent.act(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        if recorder is not None:
+        if recorder is not None:  # the frame the agent acted on, with the map it built from it
             recorder.add(obs["rgb"], agent, episode.object_category, info)
+        obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
     if recorder is not None:
-        recorder.close()
+        recorder.close(info)
     return _record(episode, info, terminated, time.perf_counter() - start, env.config)
 
 
