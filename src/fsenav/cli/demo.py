@@ -1,4 +1,8 @@
-"""``fsenav demo``: the main job of ``make demo``."""
+"""``fsenav demo``: the main job of ``make demo``.
+
+By default it runs the map-based agent on one episode of the committed val split and records
+it; ``--tour`` instead walks an oracle through a generated house (the simulator alone).
+"""
 
 from __future__ import annotations
 
@@ -10,21 +14,46 @@ from fsenav.cli.common import SubParsers, positive_int, resolution
 
 
 def register(sub: SubParsers) -> None:
-    parser = sub.add_parser("demo", help="run the demo and write its video and pictures")
+    from fsenav.eval.methods import METHODS
+
+    parser = sub.add_parser(
+        "demo", help="run the agent on a val episode; write video, maps, metrics"
+    )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
-    parser.add_argument("--house-seed", type=int, default=1_000_000, help="house generator seed")
+    parser.add_argument("--method", default="fse-no-policy", help=f"one of: {', '.join(METHODS)}")
+    parser.add_argument("--seg", default="gt", help="segmenter: gt, learned, FILE.pt, module:fn")
+    parser.add_argument(
+        "--split", default="val", help="split of the committed dataset, or a folder"
+    )
+    parser.add_argument("--episode", type=int, default=7, help="episode index within the split")
     parser.add_argument("--size", type=resolution, default=(640, 480), help="frame WIDTHxHEIGHT")
-    parser.add_argument("--max-steps", type=positive_int, default=400, help="step budget")
+    parser.add_argument("--tour", action="store_true", help="an oracle tour of a house instead")
+    parser.add_argument("--house-seed", type=int, default=1_000_000, help="house of the tour")
+    parser.add_argument(
+        "--max-steps", type=positive_int, default=400, help="step budget of the tour"
+    )
     parser.set_defaults(func=_demo)
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from fsenav.demo.house_tour import TourConfig, record_tour
-
     width, height = args.size
-    config = TourConfig(
-        house_seed=args.house_seed, width_px=width, height_px=height, max_steps=args.max_steps
+    if args.tour:
+        from fsenav.demo.house_tour import TourConfig, record_tour
+
+        tour = TourConfig(
+            house_seed=args.house_seed, width_px=width, height_px=height, max_steps=args.max_steps
+        )
+        print(json.dumps(record_tour(args.out, tour)))
+        return 0
+    from fsenav.demo.agent_demo import AgentDemoConfig, run_agent_demo
+
+    config = AgentDemoConfig(
+        method=args.method,
+        seg=args.seg,
+        split=args.split,
+        episode=args.episode,
+        width_px=width,
+        height_px=height,
     )
-    summary = record_tour(args.out, config)
-    print(json.dumps(summary))
+    print(json.dumps(run_agent_demo(args.out, config)))
     return 0

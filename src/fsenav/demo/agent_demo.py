@@ -1,0 +1,124 @@
+"""The agent demo: one ObjectNav episode of the embedded world, recorded as a person wants it.
+
+It runs a method of :mod:`fsenav.eval.methods` on an episode of the committed val split at
+Habitat's 640x480 and writes, under the output folder:
+
+* ``<episode>.mp4``: RGB beside the semantic map (trajectory, frontier candidates, goal);
+* ``<episode>_frames/``: stills; ``<episode>_map.png``: the final semantic map;
+* ``house_map.png``: the house from above with the path walked, start and goals;
+* ``metrics.json``: Habitat's metrics of the episode and what was run.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from fsenav.agent import AgentConfig, NavAgent
+from fsenav.core.errors import FsenavError
+from fsenav.eval.methods import make_agent, needs_semantic_sensor
+from fsenav.eval.runner import DEFAULT_DATASET_DIR, episode_seed, resolve_split
+from fsenav.io.atomic import write_json_atomic
+from fsenav.sim.env import EnvConfig, ObjectNavEnv
+from fsenav.viz.agent_view import EpisodeRecorder
+from fsenav.viz.house_map import EpisodeOverlay, NavigableOverlay, draw_house_map
+
+
+@dataclass(frozen=True)
+class AgentDemoConfig:
+    """What the agent demo runs."""
+
+    method: str = "fse-no-policy"
+    """A method of :data:`fsenav.eval.methods.METHODS`."""
+    seg: str = "gt"
+    """Segmenter spec (``gt``, ``learned``, ...)."""
+    split: str = "val"
+    """Split name of the committed dataset, or a dataset folder."""
+    episode: int = 7
+    """Index of the episode within the split."""
+    width_px: int = 640
+    """Frame width."""
+    height_px: int = 480
+    """Frame height."""
+    seed: int = 0
+    """Run seed (as in ``fsenav eval``)."""
+
+
+def _house_map(env: ObjectNavEnv, path_xyz: list[np.ndarray], out: Path, label: str) -> Path:
+    ep, grid = env.episode, env.navgrid
+    overlay = EpisodeOverlay(
+        start_xyz=ep.start_position,
+        start_heading_rad=ep.start_heading_rad,
+        goal_instance_ids=tuple(g.object_id for g in ep.goals),
+        view_points_xz=ep.view_point_positions()[:, [0, 2]],
+        path_xz=np.asarray(path_xyz)[:, [0, 2]],
+        label=label,
+    )
+    nav = NavigableOverlay(grid.navigable, (grid.origin_x_m, grid.origin_z_m), grid.cell_m)
+    path = out / "house_map.png"
+    draw_house_map(env.scene, path, episode=overlay, navigable=nav)
+    return path
+
+
+def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -> dict[str, Any]:
+    """Run and record one episode; returns (and writes) its metrics."""
+    dataset_dir, split = resolve_split(config.split, DEFAULT_DATASET_DIR)
+    env_cfg = EnvConfig(
+        width_px=config.width_px,
+        height_px=config.height_px,
+        semantic_sensor=needs_semantic_sensor(config.seg),
+    )
+    env = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
+    if not 0 <= config.episode < len(env.episodes):
+        raise FsenavError(f"--episode {config.episode} is outside 0..{len(env.episodes) - 1}")
+    agent_cfg = AgentConfig(width_px=config.width_px, height_px=config.height_px)
+    agent = make_agent(config.method, config.seg, agent_cfg)
+    if not isinstance(agent, NavAgent):
+        raise FsenavError(f"the demo draws the agent's map: {config.method!r} has none")
+    obs, info = env.reset(options={"episode_index": config.episode})
+    episode = env.episode
+    agent.reset(seed=episode_seed(config.seed, episode.episode_id))
+    recorder = EpisodeRecorder(out_dir, episode.episode_id)
+    path = [env.agent_state.position.copy()]
+    start = time.perf_counter()
+    with tqdm(
+        total=env.config.max_steps,
+        desc=f"{config.method}: find {episode.object_category}",
+        unit="step",
+    ) as bar:
+        while True:
+            action = agent.act(obs)
+            recorder.add(obs["rgb"], agent, episode.object_category, info)
+            obs, _, terminated, truncated, info = env.step(action)
+            path.append(env.agent_state.position.copy())
+            bar.update(1)
+            if terminated or truncated:
+                break
+    seconds = time.perf_counter() - start
+    recorded = recorder.close(info)
+    outcome = "success" if info["success"] else "failure"
+    label = f"{config.method}: find {episode.object_category} -> {outcome}, SPL {info['spl']:.2f}"
+    house = _house_map(env, path, out_dir, label)
+    env.close()
+    metrics = {
+        "episode_id": episode.episode_id,
+        "object_category": episode.object_category,
+        **{
+            k: info[k]
+            for k in ("success", "spl", "soft_spl", "distance_to_goal", "steps", "collisions")
+        },
+        "path_length_m": info["path_length_m"],
+        "geodesic_distance_m": episode.info.geodesic_distance,
+        "seconds": round(seconds, 1),
+        "video": str(recorded.video) if recorded.video else None,
+        "final_map": str(recorded.final_map) if recorded.final_map else None,
+        "house_map": str(house),
+        "config": asdict(config),
+    }
+    write_json_atomic(out_dir / "metrics.json", metrics)
+    return metrics
