@@ -109,3 +109,23 @@ def test_bad_observations_name_the_field(
         agent.act(bad)
     assert field in str(err.value)
     assert agent.mapper.local_map.sum() == 0
+
+
+def test_reached_frontier_is_never_chosen_again(env: ObjectNavEnv) -> None:
+    """Once a frontier goal counts as reached, no candidate within 1 m of it is offered again
+    (the floor at the agent's feet is never seen, so it would otherwise stay a frontier)."""
+    from fsenav.policy.base import LongTermGoal
+
+    agent = _frontier_agent()
+    obs, _ = env.reset(options={"episode_index": 0})
+    agent.reset(seed=0)
+    agent.observe(obs)
+    before = agent.global_step_context().candidates
+    assert before.num_valid >= 1
+    cell = np.asarray(agent.mapper.local_to_global_ij(*before.goal_ij(0)))[None, :]
+    agent._exclude(LongTermGoal(cell, "frontier"))
+    after = agent.global_step_context().candidates
+    offset = np.asarray(agent.mapper.local_offset_ij)
+    for k in range(after.num_valid):
+        distance_cells = np.linalg.norm(np.asarray(after.goal_ij(k)) + offset - cell[0])
+        assert distance_cells * 0.05 > 1.0

@@ -144,8 +144,22 @@ def test_malformed_episode_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFi
     assert "val.json.gz" in capsys.readouterr().err
 
 
-def test_demo_writes_video_and_pictures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`demo` with a tiny budget writes its video, map and JSON summary."""
-    assert main(["demo", "--size", "64x48", "--max-steps", "12", "--out", str(tmp_path)]) == 0
+def test_demo_tour_writes_video_and_pictures(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`demo --tour` with a tiny budget writes its video, map and JSON summary."""
+    assert (
+        main(["demo", "--tour", "--size", "64x48", "--max-steps", "12", "--out", str(tmp_path)])
+        == 0
+    )
     names = {p.name for p in tmp_path.iterdir()}
     assert {"tour.mp4", "tour_map.png", "tour.json"} <= names
+
+
+def test_demo_records_an_agent_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`demo` runs the map-based agent on a val episode: video, stills, maps and metrics."""
+    assert main(["demo", "--size", "160x120", "--out", str(tmp_path)]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["steps"] >= 1 and 0.0 <= metrics["spl"] <= 1.0
+    assert Path(metrics["video"]).stat().st_size > 1000
+    assert (tmp_path / "house_map.png").exists()
