@@ -29,12 +29,21 @@ def register(sub: SubParsers) -> None:
     parser.add_argument("--seg", default="gt", help="segmenter: gt, learned, FILE.pt, module:fn")
     parser.add_argument("--video", action="store_true", help="an MP4 per episode in OUT/videos")
     parser.add_argument("--seed", type=int, default=0, help="run seed")
+    parser.add_argument(
+        "--checkpoint",
+        type=Path,
+        help="policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.set_defaults(func=_eval)
 
 
 def _eval(args: argparse.Namespace) -> int:
+    from fsenav.eval.methods import LEARNED, learned_selector
     from fsenav.eval.runner import EvalConfig, run_evaluation
+
+    if args.method in LEARNED:  # fail here, in one line, not in every worker
+        learned_selector(args.method, args.checkpoint)
 
     config = EvalConfig(
         method=args.method,
@@ -46,6 +55,7 @@ def _eval(args: argparse.Namespace) -> int:
         seg=args.seg,
         video=args.video,
         seed=args.seed,
+        checkpoint=args.checkpoint,
     )
     summary = run_evaluation(config)
     keys = ("method", "episodes", "success", "spl", "soft_spl", "distance_to_goal")

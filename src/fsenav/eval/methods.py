@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
@@ -36,24 +37,69 @@ SELECTORS: dict[str, Callable[[], GoalSelector]] = {
 }
 """Map-based methods: the goal selector each one plugs into :class:`NavAgent`."""
 
-METHODS: tuple[str, ...] = ("random-walk", *SELECTORS)
+WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "rl" / "weights"
+"""Where the committed checkpoints of the learned methods live."""
+
+LEARNED: dict[str, Path] = {
+    "fse": WEIGHTS_DIR / "fse.pt",
+    "semexp": WEIGHTS_DIR / "semexp.pt",
+    "fse-no-frontier-map": WEIGHTS_DIR / "fse-no-frontier-map.pt",
+}
+"""Learned methods (:mod:`fsenav.policy.learned`) and their default checkpoints."""
+
+METHODS: tuple[str, ...] = ("random-walk", *SELECTORS, *LEARNED)
 """Every method ``fsenav eval --method`` accepts."""
 
 
-def make_agent(method: str, segmenter_spec: str = "gt", config: AgentConfig | None = None) -> Agent:
+def learned_selector(method: str, checkpoint: Path | str | None = None) -> GoalSelector:
+    """The learned selector of ``method`` from ``checkpoint`` (default: the committed one).
+
+    Raises:
+        PolicyCheckpointError: the checkpoint is missing (the message says how to train or
+            pass one), of another method, or of the wrong shape.
+    """
+    from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
+    from fsenav.rl.checkpoint import PolicyCheckpointError
+
+    path = Path(checkpoint) if checkpoint is not None else LEARNED[method]
+    if checkpoint is None and not path.is_file():
+        raise PolicyCheckpointError(
+            f"{path}: no committed {method} checkpoint yet; train one with `fsenav train "
+            f"--method {method} --out DIR` and pass `--checkpoint DIR/policy.pt`"
+        )
+    if method == "semexp":
+        return LearnedSemExpSelector(path)
+    return LearnedFrontierSelector(path, methods=(method,))
+
+
+def make_agent(
+    method: str,
+    segmenter_spec: str = "gt",
+    config: AgentConfig | None = None,
+    checkpoint: Path | str | None = None,
+) -> Agent:
     """Build the agent of ``method`` with the segmenter named by ``segmenter_spec``.
+
+    Args:
+        method: a name of :data:`METHODS`.
+        segmenter_spec: ``gt``, ``learned``, a checkpoint or ``module:callable``.
+        config: the agent's settings.
+        checkpoint: policy checkpoint of a learned method (default: :data:`LEARNED`'s).
 
     Raises:
         UnknownMethodError: the method is not known (the message lists the known ones).
+        PolicyCheckpointError: a learned method's checkpoint is missing or does not fit.
     """
     cfg = config if config is not None else AgentConfig()
     if method == "random-walk":
         return RandomWalkAgent(cfg.seed)
-    if method not in SELECTORS:
+    if method not in SELECTORS and method not in LEARNED:
         raise UnknownMethodError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     from fsenav.perception.segmenter import load_segmenter
 
-    return NavAgent(SELECTORS[method](), load_segmenter(segmenter_spec), cfg)
+    learned = method in LEARNED
+    selector = learned_selector(method, checkpoint) if learned else SELECTORS[method]()
+    return NavAgent(selector, load_segmenter(segmenter_spec), cfg)
 
 
 def needs_semantic_sensor(segmenter_spec: str) -> bool:

@@ -1,0 +1,76 @@
+"""``fsenav train``: train a global policy with MaskablePPO, or plot a run's learning curves."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from fsenav.cli.common import SubParsers, positive_int
+from fsenav.core.errors import FsenavError
+
+
+def register(sub: SubParsers) -> None:
+    parser = sub.add_parser(
+        "train",
+        help="train fse / semexp / fse-no-frontier-map (MaskablePPO), or --plot a run",
+        description=(
+            "Writes OUT/checkpoints (resumable), OUT/logs (TensorBoard), OUT/policy.pt (fp16 "
+            "export) and OUT/curves.png. Frames are low-level simulator steps."
+        ),
+    )
+    parser.add_argument("--method", choices=("fse", "semexp", "fse-no-frontier-map"))
+    parser.add_argument("--frames", type=positive_int, default=100_000, help="frame budget")
+    parser.add_argument("--workers", type=positive_int, default=2, help="env subprocesses")
+    parser.add_argument("--out", type=Path, help="output folder")
+    parser.add_argument("--preset", choices=("paper", "cpu", "debug"), default="cpu")
+    parser.add_argument("--resume", action="store_true", help="continue OUT's latest checkpoint")
+    parser.add_argument("--seed", type=int, default=0, help="run seed")
+    parser.add_argument(
+        "--checkpoint-every", type=positive_int, default=10, help="updates between checkpoints"
+    )
+    parser.add_argument("--dataset", type=Path, help="dataset folder with the training split")
+    parser.add_argument("--split", default="train", help="training split (never val/test)")
+    parser.add_argument(
+        "--scenes", type=positive_int, default=40, help="houses generated when no --dataset"
+    )
+    parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--plot", type=Path, metavar="DIR", help="only write DIR/curves.png")
+    parser.set_defaults(func=_train)
+
+
+def _train(args: argparse.Namespace) -> int:
+    if args.plot is not None:
+        from fsenav.rl.curves import plot_learning_curves
+
+        print(plot_learning_curves(args.plot))
+        return 0
+    if args.method is None or args.out is None:
+        raise FsenavError("fsenav train needs --method and --out (or --plot DIR)")
+    from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig
+    from fsenav.rl.train import TrainConfig, train
+
+    default = GlobalEnvConfig.preset(args.preset, args.method).episodes
+    episodes = EpisodeSourceConfig(
+        dataset_dir=str(args.dataset) if args.dataset is not None else None,
+        split=args.split,
+        num_scenes=args.scenes if args.preset != "debug" else default.num_scenes,
+        episodes_per_scene=default.episodes_per_scene,
+        seed=default.seed,
+    )
+    config = TrainConfig.from_preset(
+        args.method,
+        args.preset,
+        episodes,
+        frames=args.frames,
+        workers=args.workers,
+        out_dir=str(args.out),
+        seed=args.seed,
+        checkpoint_every=args.checkpoint_every,
+        device=args.device,
+        progress=not args.no_progress,
+    )
+    state = train(config, resume=args.resume)
+    print(json.dumps({"out": str(args.out), "frames": state.frames_done, "updates": state.updates}))
+    return 0

@@ -1,0 +1,143 @@
+"""Shipping a trained global policy: fp16 export and checked loading.
+
+An exported checkpoint is one ``torch.save`` file holding ``format``, ``version``, ``method``,
+``io`` (:class:`~fsenav.rl.policy_io.PolicyIOConfig` fields), ``net``
+(:class:`~fsenav.rl.networks.PolicyNetConfig` fields), ``config`` (the resolved training
+config, for the record) and ``state_dict`` (the SB3 policy's tensors, floating ones in fp16).
+Every failure to load names the file and what was expected, on one line.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from fsenav.core.errors import FsenavError
+from fsenav.rl.networks import PolicyNetConfig, build_policy
+from fsenav.rl.policy_io import PolicyIOConfig
+
+FORMAT = "fsenav-global-policy"
+VERSION = 1
+DEFAULT_MAX_MB = 20.0
+"""Largest export accepted for committing (issue 4)."""
+
+
+class PolicyCheckpointError(FsenavError):
+    """A missing, foreign, wrong-method or wrong-shape policy checkpoint."""
+
+
+@dataclass(frozen=True, eq=False)
+class LoadedPolicy:
+    """A policy ready for inference.
+
+    Attributes:
+        policy: the SB3 ``MaskableMultiInputActorCriticPolicy`` in eval mode (float32).
+        io: its observation/action layout.
+        net: its layer sizes.
+        path: where it came from.
+    """
+
+    policy: Any
+    io: PolicyIOConfig
+    net: PolicyNetConfig
+    path: Path
+
+
+def export_policy(
+    policy: Any,
+    io_config: PolicyIOConfig,
+    net: PolicyNetConfig,
+    path: Path | str,
+    config: Mapping[str, Any] | None = None,
+    max_mb: float | None = DEFAULT_MAX_MB,
+) -> int:
+    """Write the fp16 checkpoint of an SB3 policy; returns its size in bytes.
+
+    Raises:
+        PolicyCheckpointError: the file would exceed ``max_mb`` (nothing is written).
+    """
+    state = {
+        k: (v.detach().cpu().half() if v.is_floating_point() else v.detach().cpu())
+        for k, v in policy.state_dict().items()
+    }
+    doc = {
+        "format": FORMAT,
+        "version": VERSION,
+        "method": io_config.method,
+        "io": asdict(io_config),
+        "net": asdict(net),
+        "config": dict(config or {}),
+        "state_dict": state,
+    }
+    buffer = io.BytesIO()
+    torch.save(doc, buffer)
+    size = buffer.getbuffer().nbytes
+    if max_mb is not None and size > max_mb * 1e6:
+        raise PolicyCheckpointError(
+            f"{path}: the fp16 {net.name} policy takes {size / 1e6:.1f} MB, over the "
+            f"{max_mb:g} MB limit; export a smaller preset (e.g. --preset cpu)"
+        )
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_suffix(target.suffix + ".tmp")
+    tmp.write_bytes(buffer.getvalue())
+    tmp.replace(target)
+    return size
+
+
+def _read(path: Path, expected: str) -> dict[str, Any]:
+    if not path.is_file():
+        raise PolicyCheckpointError(
+            f"{path}: no such policy checkpoint (expected a {expected} checkpoint; "
+            f"train one with `fsenav train --method {expected.split('|')[0]} --out DIR`)"
+        )
+    try:
+        doc = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:
+        raise PolicyCheckpointError(
+            f"{path}: unreadable ({type(exc).__name__}); expected a {expected} checkpoint"
+        ) from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise PolicyCheckpointError(
+            f"{path}: not an fsenav global-policy checkpoint (expected a {expected} one "
+            "written by `fsenav train`)"
+        )
+    return doc
+
+
+def _net_config(fields: Mapping[str, Any]) -> PolicyNetConfig:
+    values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
+    return PolicyNetConfig(**values)
+
+
+def load_policy(path: Path | str, methods: Sequence[str], device: str = "cpu") -> LoadedPolicy:
+    """Load an exported checkpoint whose method is one of ``methods``.
+
+    Raises:
+        PolicyCheckpointError: missing file, foreign format, another method, or weights that do
+            not fit the network the checkpoint describes (one line naming the file).
+    """
+    file = Path(path)
+    expected = "|".join(methods)
+    doc = _read(file, expected)
+    if doc.get("method") not in methods:
+        raise PolicyCheckpointError(
+            f"{file}: holds a {doc.get('method')!r} policy, expected {expected}"
+        )
+    try:
+        io_config = PolicyIOConfig(**doc["io"])
+        net = _net_config(doc["net"])
+        policy = build_policy(io_config.observation_space(), io_config.action_space(), net)
+        state = {k: v.float() if v.is_floating_point() else v for k, v in doc["state_dict"].items()}
+        policy.load_state_dict(state, strict=True)
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+        first = str(exc).strip().splitlines()[0][:160] if str(exc).strip() else type(exc).__name__
+        raise PolicyCheckpointError(
+            f"{file}: weights do not fit a {expected} network as described ({first})"
+        ) from None
+    return LoadedPolicy(policy.to(torch.device(device)), io_config, net, file)

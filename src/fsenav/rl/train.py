@@ -1,0 +1,367 @@
+"""Training the global policy with sb3-contrib's MaskablePPO (paper III.D; issue 4).
+
+Stages, top to bottom: config (:class:`TrainConfig`, presets) -> seeding and output folders ->
+vectorised envs (``SubprocVecEnv`` of :class:`~fsenav.rl.global_env.GlobalPolicyEnv`, one per
+worker, under ``VecMonitor``) -> model (new, or resumed from ``OUT/checkpoints/latest.zip``) ->
+``learn`` with :class:`TrainingCallback` (frame budget, progress bar, ``charts/*`` scalars,
+checkpoints every K updates) -> final checkpoint, fp16 export (``OUT/policy.pt``) and learning
+curves (``OUT/curves.png``).
+
+Units: the budget ``frames`` counts low-level simulator steps (what the paper calls frames);
+one PPO env step is one global step of up to 25 frames.
+
+Output folder::
+
+    OUT/config.json                      resolved TrainConfig
+    OUT/checkpoints/latest.zip (+ .json) SB3 model (weights + optimiser) and the config
+    OUT/checkpoints/state.json           frames_done, updates, runs (VecEnv-independent)
+    OUT/checkpoints/u<updates>.zip/.json numbered checkpoints (the last ``keep`` kept)
+    OUT/monitor/run<k>.monitor.csv       per-episode return, length, success, spl, frames
+    OUT/logs/run<k>/                     TensorBoard events and progress.csv
+    OUT/policy.pt                        fp16 export for LearnedFrontierSelector & co.
+    OUT/curves.png                       learning curves
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from functools import partial
+from pathlib import Path
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+from fsenav.core.errors import FsenavError
+from fsenav.io.atomic import write_json_atomic
+from fsenav.rl.checkpoint import DEFAULT_MAX_MB, export_policy
+from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, make_global_env
+from fsenav.rl.networks import PolicyNetConfig
+from fsenav.rl.policy_io import Method
+
+Preset = Literal["paper", "cpu", "debug"]
+MONITOR_KEYS = ("success", "spl", "episode_frames")
+
+
+class TrainError(FsenavError):
+    """A training run that cannot start or resume as asked."""
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """MaskablePPO hyper-parameters (``paper``: the reference implementation's defaults)."""
+
+    learning_rate: float = 2.5e-5
+    """Adam step size."""
+    adam_eps: float = 1e-5
+    """Adam epsilon."""
+    clip_range: float = 0.2
+    """PPO ratio clip."""
+    n_epochs: int = 4
+    """Passes over each rollout."""
+    vf_coef: float = 0.5
+    """Value-loss weight."""
+    ent_coef: float = 0.001
+    """Entropy bonus weight."""
+    max_grad_norm: float = 0.5
+    """Gradient clipping norm."""
+    gamma: float = 0.99
+    """Discount per global step."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    n_steps: int = 20
+    """Global steps per env per rollout (paper: 20)."""
+    num_minibatches: int = 2
+    """Minibatches per epoch (batch = n_steps * workers / num_minibatches)."""
+
+    @classmethod
+    def preset(cls, name: Preset) -> PPOConfig:
+        """``paper`` (reference defaults), ``cpu`` (10x the step size for runs of ~1e5-1e6
+        frames), ``debug`` (4-step rollouts)."""
+        if name == "paper":
+            return cls()
+        if name == "cpu":
+            return cls(learning_rate=2.5e-4)
+        if name == "debug":
+            return cls(learning_rate=2.5e-4, n_steps=4, num_minibatches=1)
+        raise TrainError(f"unknown preset {name!r}; known: paper, cpu, debug")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run (saved as ``OUT/config.json`` and beside every checkpoint)."""
+
+    method: Method = "fse"
+    """``fse``, ``semexp`` or ``fse-no-frontier-map``."""
+    preset: Preset = "cpu"
+    """Named preset of env, network and PPO."""
+    frames: int = 100_000
+    """Budget of low-level frames over all workers (a resumed run continues up to it)."""
+    workers: int = 2
+    """Parallel envs, one subprocess each (1: in-process)."""
+    out_dir: str = "runs/fse"
+    """Output folder."""
+    seed: int = 0
+    """Seed of PPO, of the envs (worker k gets seed + k) and their episode order."""
+    checkpoint_every: int = 10
+    """Updates between checkpoints."""
+    keep_checkpoints: int = 3
+    """Numbered checkpoints kept (``latest`` always)."""
+    device: str = "cpu"
+    """Torch device of the learner (``cpu``, ``auto``, ``cuda:0``...)."""
+    start_method: str = "forkserver"
+    """Multiprocessing start method of the workers."""
+    progress: bool = True
+    """Show a progress bar."""
+    export_max_mb: float = DEFAULT_MAX_MB
+    """Size limit of the fp16 export."""
+    env: GlobalEnvConfig = field(default_factory=GlobalEnvConfig)
+    """The envs."""
+    net: PolicyNetConfig = field(default_factory=PolicyNetConfig)
+    """The network."""
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    """PPO."""
+
+    @classmethod
+    def from_preset(
+        cls, method: Method, preset: Preset, episodes: EpisodeSourceConfig | None = None, **kw: Any
+    ) -> TrainConfig:
+        """A config whose env, network and PPO come from ``preset`` (paper, cpu, debug)."""
+        env = GlobalEnvConfig.preset(preset, method)
+        if episodes is not None:
+            env = replace(env, episodes=episodes)
+        net = PolicyNetConfig.preset(preset)
+        return cls(
+            method=method, preset=preset, env=env, net=net, ppo=PPOConfig.preset(preset), **kw
+        )
+
+    @property
+    def out(self) -> Path:
+        return Path(self.out_dir)
+
+    @property
+    def batch_size(self) -> int:
+        return max(1, self.ppo.n_steps * self.workers // self.ppo.num_minibatches)
+
+    def to_json(self) -> dict[str, Any]:
+        """The resolved config as JSON-ready values."""
+        doc: dict[str, Any] = json.loads(json.dumps(asdict(self), default=str))
+        return doc
+
+
+# --------------------------------------------------------------------------- state & paths
+
+
+@dataclass
+class TrainState:
+    """Progress that outlives the processes: what ``--resume`` continues from."""
+
+    frames_done: int = 0
+    updates: int = 0
+    runs: int = 0
+    seconds: float = 0.0
+
+    @classmethod
+    def read(cls, path: Path) -> TrainState:
+        return cls(**json.loads(path.read_text(encoding="utf-8")))
+
+
+def _paths(out: Path) -> dict[str, Path]:
+    ck = out / "checkpoints"
+    return {
+        "config": out / "config.json",
+        "checkpoints": ck,
+        "latest": ck / "latest.zip",
+        "state": ck / "state.json",
+        "monitor": out / "monitor",
+        "logs": out / "logs",
+        "export": out / "policy.pt",
+        "curves": out / "curves.png",
+    }
+
+
+# --------------------------------------------------------------------------- envs & model
+
+
+def make_vec_env(config: TrainConfig, seed: int) -> Any:
+    """``VecMonitor(SubprocVecEnv([GlobalPolicyEnv] * workers))``, seeded ``seed + k``."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    fns: list[Callable[[], gym.Env[Any, Any]]] = [
+        partial(make_global_env, config.env) for _ in range(config.workers)
+    ]
+    venv = (
+        SubprocVecEnv(fns, start_method=config.start_method)
+        if config.workers > 1
+        else DummyVecEnv(fns)
+    )
+    venv.seed(seed)
+    state = _paths(config.out)
+    state["monitor"].mkdir(parents=True, exist_ok=True)
+    run = len(list(state["monitor"].glob("run*.monitor.csv")))
+    return VecMonitor(venv, str(state["monitor"] / f"run{run:03d}"), info_keywords=MONITOR_KEYS)
+
+
+def _new_model(config: TrainConfig, venv: Any) -> Any:
+    from sb3_contrib import MaskablePPO
+
+    ppo = config.ppo
+    return MaskablePPO(
+        "MultiInputPolicy",
+        venv,
+        learning_rate=ppo.learning_rate,
+        n_steps=ppo.n_steps,
+        batch_size=config.batch_size,
+        n_epochs=ppo.n_epochs,
+        gamma=ppo.gamma,
+        gae_lambda=ppo.gae_lambda,
+        clip_range=ppo.clip_range,
+        ent_coef=ppo.ent_coef,
+        vf_coef=ppo.vf_coef,
+        max_grad_norm=ppo.max_grad_norm,
+        policy_kwargs=config.net.policy_kwargs(),
+        seed=config.seed,
+        device=config.device,
+        verbose=0,
+    )
+
+
+class TrainingCallback(BaseCallback):
+    """Frame budget, progress bar, ``charts/*`` scalars and checkpoints every K updates."""
+
+    def __init__(self, config: TrainConfig, state: TrainState) -> None:
+        super().__init__()
+        self.config = config
+        self.state = state
+        self._rollouts = 0
+        self._stop = False
+        self._t0 = time.perf_counter()
+        self._frames0 = state.frames_done
+        self._bar: Any = None
+
+    def _on_training_start(self) -> None:
+        self._bar = tqdm(
+            total=self.config.frames,
+            initial=self.state.frames_done,
+            unit="frame",
+            desc=f"train {self.config.method}",
+            disable=not self.config.progress,
+        )
+
+    def _on_step(self) -> bool:
+        frames = sum(int(info.get("frames", 0)) for info in self.locals["infos"])
+        self.state.frames_done += frames
+        if self._bar is not None:
+            self._bar.update(frames)
+        if self.state.frames_done >= self.config.frames:
+            self._stop = True
+        return not self._stop
+
+    def _on_rollout_start(self) -> None:
+        if self._rollouts > 0:  # the previous rollout has been trained on
+            self.state.updates += 1
+            if self.state.updates % self.config.checkpoint_every == 0:
+                save_checkpoint(self.model, self.config, self.state)
+        self._rollouts += 1
+
+    def _on_rollout_end(self) -> None:
+        elapsed = time.perf_counter() - self._t0
+        self.logger.record("charts/frames", self.state.frames_done)
+        self.logger.record(
+            "charts/frames_per_s", (self.state.frames_done - self._frames0) / elapsed
+        )
+        self.logger.record("charts/updates", self.state.updates)
+        buffer = self.model.ep_info_buffer
+        if buffer:
+            self.logger.record(
+                "charts/success_rate", float(np.mean([e["success"] for e in buffer]))
+            )
+            self.logger.record("charts/spl", float(np.mean([e["spl"] for e in buffer])))
+
+    def _on_training_end(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+        self.state.seconds += time.perf_counter() - self._t0
+        self._t0 = time.perf_counter()
+
+
+def save_checkpoint(model: Any, config: TrainConfig, state: TrainState) -> Path:
+    """Write ``latest.zip`` + ``u<updates>.zip``, their configs and ``state.json``."""
+    paths = _paths(config.out)
+    ck = paths["checkpoints"]
+    ck.mkdir(parents=True, exist_ok=True)
+    numbered = ck / f"u{state.updates:06d}.zip"
+    doc = {**config.to_json(), "state": asdict(state)}
+    for target in (paths["latest"], numbered):
+        model.save(str(target))
+        write_json_atomic(target.with_suffix(".json"), doc)
+    write_json_atomic(paths["state"], asdict(state))
+    old = sorted(ck.glob("u*.zip"))[: -config.keep_checkpoints]
+    for path in old:
+        path.unlink(missing_ok=True)
+        path.with_suffix(".json").unlink(missing_ok=True)
+    return paths["latest"]
+
+
+def _check_resume(config: TrainConfig) -> TrainState:
+    paths = _paths(config.out)
+    if not paths["latest"].exists() or not paths["state"].exists():
+        raise TrainError(f"{paths['latest']}: nothing to resume (no checkpoint in {config.out})")
+    saved = json.loads(paths["config"].read_text(encoding="utf-8"))
+    for key in ("method", "preset"):
+        if saved.get(key) != getattr(config, key):
+            raise TrainError(
+                f"{paths['config']}: the run was {key} {saved.get(key)!r}, not "
+                f"{getattr(config, key)!r}; resume with the same --{key}"
+            )
+    return TrainState.read(paths["state"])
+
+
+def train(config: TrainConfig, resume: bool = False) -> TrainState:
+    """Train (or continue) until ``config.frames`` frames; returns the final state."""
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3.common.logger import configure
+
+    torch.set_num_threads(1)
+    paths = _paths(config.out)
+    if not resume and paths["latest"].exists():
+        raise TrainError(f"{paths['latest']} exists; pass --resume or choose another --out")
+    state = _check_resume(config) if resume else TrainState()
+    config.out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(paths["config"], config.to_json())
+    venv = make_vec_env(config, config.seed + 1000 * state.runs)
+    try:
+        if resume:
+            model = MaskablePPO.load(str(paths["latest"]), env=venv, device=config.device)
+        else:
+            model = _new_model(config, venv)
+        log_dir = paths["logs"] / f"run{state.runs:03d}"
+        model.set_logger(configure(str(log_dir), ["csv", "tensorboard"]))
+        state.runs += 1
+        if state.frames_done < config.frames:
+            model.learn(
+                total_timesteps=10**12,
+                callback=TrainingCallback(config, state),
+                reset_num_timesteps=not resume,
+            )
+        save_checkpoint(model, config, state)
+        export_policy(
+            model.policy,
+            config.env.io,
+            config.net,
+            paths["export"],
+            config.to_json(),
+            config.export_max_mb,
+        )
+    finally:
+        venv.close()
+    from fsenav.rl.curves import plot_learning_curves
+
+    plot_learning_curves(config.out)
+    return state

@@ -1,0 +1,121 @@
+"""GlobalPolicyEnv keeps the gymnasium contract; masks follow the frontiers; fallbacks hold."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from fsenav.rl.global_env import (
+    EpisodeSourceConfig,
+    GlobalEnvConfig,
+    GlobalPolicyEnv,
+    TrainSplitError,
+    load_training_episodes,
+)
+from fsenav.rl.policy_io import action_mask, decode_action
+
+
+def test_check_env_passes(debug_config: GlobalEnvConfig) -> None:
+    """gymnasium's env checker accepts the env (Dict observation, seeded resets)."""
+    env = GlobalPolicyEnv(debug_config)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env, skip_render_check=True)
+    env.close()
+
+
+def test_observation_layout(fse_env: GlobalPolicyEnv) -> None:
+    """fse: map (24, 40, 40) = 18 semantic + 2 location + 4 frontier channels pooled 160 -> 40;
+    goal a task id, orientation a bin in 0..71; the frontier channels hold at most one 1 each."""
+    obs, _ = fse_env.reset(seed=3)
+    assert obs["map"].shape == (24, 40, 40) and obs["map"].dtype == np.float32
+    assert fse_env.observation_space.contains(obs)
+    frontier = obs["map"][20:]
+    assert (frontier.reshape(4, -1).sum(axis=1) <= 1).all()
+
+
+def _rollout(env: GlobalPolicyEnv, seed: int, steps: int) -> list[tuple]:
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    trace = []
+    for _ in range(steps):
+        mask = env.action_masks()
+        action = int(rng.choice(np.flatnonzero(mask)))
+        obs, reward, term, trunc, info = env.step(action)
+        trace.append((action, reward, info["frames"], obs["map"].sum(), term, trunc))
+        if term or trunc:
+            obs, _ = env.reset()
+    return trace
+
+
+def test_same_seed_same_run(fse_env: GlobalPolicyEnv) -> None:
+    """Two runs from the same seed give identical actions, rewards, frames and maps."""
+    assert _rollout(fse_env, 11, 6) == _rollout(fse_env, 11, 6)
+
+
+def test_masks_follow_frontier_validity_and_never_empty(fse_env: GlobalPolicyEnv) -> None:
+    """action_masks() equals the candidates' validity mask when any is valid, else only action
+    0; it is never all False; each step takes 1..25 frames."""
+    fse_env.reset(seed=5)
+    for _ in range(8):
+        mask = fse_env.action_masks()
+        cands = fse_env.agent.global_step_context().candidates
+        assert mask.any()
+        if cands.mask.any():
+            np.testing.assert_array_equal(mask, cands.mask)
+        else:
+            np.testing.assert_array_equal(mask, [True, False, False, False])
+        _, _, term, trunc, info = fse_env.step(int(np.flatnonzero(mask)[0]))
+        assert 1 <= info["frames"] <= 25
+        if term or trunc:
+            fse_env.reset()
+
+
+def test_no_valid_frontier_falls_back_to_a_random_free_goal(fse_env: GlobalPolicyEnv) -> None:
+    """NoFrontier: with every candidate invalid, the mask keeps action 0 only and action 0 gives
+    a random goal on the explored free map (kind "sample") inside the explored area."""
+    fse_env.reset(seed=2)
+    ctx = fse_env.agent.global_step_context()
+    empty = replace(ctx.candidates, mask=np.zeros_like(ctx.candidates.mask))
+    ctx = replace(ctx, candidates=empty)
+    io = fse_env.io
+    np.testing.assert_array_equal(action_mask(ctx, io), [True, False, False, False])
+    goal = decode_action(0, ctx, io)
+    assert goal is not None and goal.kind == "sample"
+    li, lj = goal.cells_global_ij[0] - np.asarray(ctx.local_offset_ij)
+    assert ctx.explored[li, lj] and not ctx.obstacle[li, lj]
+
+
+def test_nothing_explored_gives_no_goal(fse_env: GlobalPolicyEnv) -> None:
+    """NothingExplored: no frontier and no explored free cell -> no goal (the agent turns)."""
+    fse_env.reset(seed=2)
+    ctx = fse_env.agent.global_step_context()
+    empty = replace(ctx.candidates, mask=np.zeros_like(ctx.candidates.mask))
+    ctx = replace(ctx, candidates=empty, explored=np.zeros_like(ctx.explored))
+    assert decode_action(0, ctx, fse_env.io) is None
+
+
+def test_semexp_layout(debug_config: GlobalEnvConfig) -> None:
+    """semexp: 20 map channels (no frontier map), Discrete(8 * 8) goals, valid blocks have
+    non-obstacle centres inside the window; the ablation keeps 4 frontier actions."""
+    env = GlobalPolicyEnv(replace(debug_config, method="semexp"))
+    obs, _ = env.reset(seed=0)
+    assert obs["map"].shape == (20, 40, 40) and env.action_space.n == 64
+    mask = env.action_masks()
+    assert mask.any() and 0 < mask.sum() <= 64
+    _, _, _, _, info = env.step(int(np.flatnonzero(mask)[0]))
+    assert info["frames"] >= 1
+    env.close()
+    ablation = replace(debug_config, method="fse-no-frontier-map").io
+    assert ablation.num_map_channels == 20 and ablation.num_actions == 4
+
+
+def test_evaluation_splits_are_refused() -> None:
+    """Training never reads the val or test split."""
+    for split in ("val", "test"):
+        with pytest.raises(TrainSplitError, match=split):
+            load_training_episodes(EpisodeSourceConfig(split=split))

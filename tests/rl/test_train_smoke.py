@@ -1,0 +1,129 @@
+"""A tiny end-to-end training run: 2 workers, checkpoint, resume, fp16 export, learned selector."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+
+from fsenav.agent import NavAgent
+from fsenav.perception.segmenter import GroundTruthSegmenter
+from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
+from fsenav.rl.checkpoint import PolicyCheckpointError, load_policy
+from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
+from fsenav.rl.train import TrainConfig, TrainError, train
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("train")
+    cfg = TrainConfig.from_preset(
+        "fse",
+        "debug",
+        frames=150,
+        workers=2,
+        out_dir=str(out),
+        checkpoint_every=1,
+        progress=False,
+    )
+    state = train(cfg)
+    assert state.frames_done >= 150 and state.updates >= 1
+    resumed = train(
+        TrainConfig.from_preset(
+            "fse",
+            "debug",
+            frames=300,
+            workers=2,
+            out_dir=str(out),
+            checkpoint_every=1,
+            progress=False,
+        ),
+        resume=True,
+    )
+    assert resumed.frames_done >= 300 and resumed.runs == 2 and resumed.updates > state.updates
+    return out
+
+
+def test_training_writes_checkpoints_logs_and_export(run_dir: Path) -> None:
+    """Checkpoint + config JSON + state, TensorBoard events of both runs, curves, and an fp16
+    export well under 20 MB."""
+    ck = run_dir / "checkpoints"
+    assert (ck / "latest.zip").is_file() and (ck / "latest.json").is_file()
+    assert len(list((run_dir / "logs").glob("run*/events.out.tfevents*"))) == 2
+    assert (run_dir / "curves.png").stat().st_size > 1000
+    doc = torch.load(run_dir / "policy.pt", weights_only=False)
+    assert doc["method"] == "fse"
+    assert all(
+        v.dtype == torch.float16 for v in doc["state_dict"].values() if v.is_floating_point()
+    )
+    assert (run_dir / "policy.pt").stat().st_size < 20e6
+
+
+def test_exported_policy_drives_a_learned_selector(run_dir: Path) -> None:
+    """LearnedFrontierSelector loads the export and picks a valid frontier from a live context."""
+    selector = LearnedFrontierSelector(run_dir / "policy.pt")
+    env = GlobalPolicyEnv(GlobalEnvConfig.preset("debug", "fse"))
+    env.reset(seed=0)
+    ctx = env.agent.global_step_context()
+    action = selector.action(ctx)
+    assert env.action_masks()[action]
+    goal = selector.select(ctx)
+    assert goal.cells_global_ij.shape == (1, 2)
+    agent = NavAgent(selector, GroundTruthSegmenter(), env.config.agent)
+    obs, _ = env.sim.reset(seed=0)
+    agent.reset(seed=0)
+    for _ in range(5):
+        obs, _, term, trunc, _ = env.sim.step(agent.act(obs))
+        if term or trunc:
+            break
+    assert selector.last_action is not None
+    env.close()
+
+
+def test_cli_plot(run_dir: Path) -> None:
+    """`fsenav train --plot DIR` rewrites DIR/curves.png."""
+    import argparse
+
+    from fsenav.cli import train as cli_train
+
+    parser = argparse.ArgumentParser()
+    cli_train.register(parser.add_subparsers())
+    (run_dir / "curves.png").unlink()
+    args = parser.parse_args(["train", "--plot", str(run_dir)])
+    assert args.func(args) == 0 and (run_dir / "curves.png").is_file()
+
+
+def test_wrong_method_missing_file_and_foreign_files_raise_one_line(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    """A fse checkpoint for semexp, a missing file, a foreign file: one-line errors naming it."""
+    with pytest.raises(PolicyCheckpointError) as err:
+        LearnedSemExpSelector(run_dir / "policy.pt")
+    assert "policy.pt" in str(err.value) and "semexp" in str(err.value)
+    assert "\n" not in str(err.value)
+    missing = tmp_path / "none.pt"
+    with pytest.raises(PolicyCheckpointError, match=r"none\.pt"):
+        load_policy(missing, ["fse"])
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"weights": 1}, foreign)
+    with pytest.raises(PolicyCheckpointError, match="not an fsenav"):
+        load_policy(foreign, ["fse"])
+
+
+def test_wrong_shape_raises_one_line(run_dir: Path, tmp_path: Path) -> None:
+    """Weights that do not fit the described network: one line naming the file."""
+    doc = torch.load(run_dir / "policy.pt", weights_only=False)
+    doc["net"]["feature_dim"] = 64
+    bad = tmp_path / "bad.pt"
+    torch.save(doc, bad)
+    with pytest.raises(PolicyCheckpointError, match=r"bad\.pt.*do not fit") as err:
+        load_policy(bad, ["fse"])
+    assert "\n" not in str(err.value)
+
+
+def test_fresh_run_refuses_to_overwrite(run_dir: Path) -> None:
+    """Starting a new run in a folder with a checkpoint asks for --resume."""
+    cfg = TrainConfig.from_preset("fse", "debug", frames=10, out_dir=str(run_dir))
+    with pytest.raises(TrainError, match="resume"):
+        train(cfg)
