@@ -62,6 +62,8 @@ class EvalConfig:
     """Frame width (Habitat's 640x480 by default)."""
     height_px: int = 480
     """Frame height."""
+    checkpoint: Path | None = None
+    """Policy checkpoint of a learned method (None: the committed default)."""
 
 
 def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
@@ -130,7 +132,7 @@ def _init_worker(config: EvalConfig, dataset_dir: str, split: str) -> None:
     )
     _WORKER["env"] = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
     agent_cfg = AgentConfig(width_px=config.width_px, height_px=config.height_px)
-    _WORKER["agent"] = make_agent(config.method, config.seg, agent_cfg)
+    _WORKER["agent"] = make_agent(config.method, config.seg, agent_cfg, config.checkpoint)
     _WORKER["config"] = config
 
 
