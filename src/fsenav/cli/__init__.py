@@ -18,13 +18,14 @@ Register = Callable[["argparse._SubParsersAction[argparse.ArgumentParser]"], Non
 
 def _subcommands() -> list[Register]:
     # Imported here so `fsenav --help` stays fast and one broken module names itself.
-    from fsenav.cli import bench, dataset, demo, evaluate, seg, view
+    from fsenav.cli import bench, dataset, demo, evaluate, seg, train, view
 
     return [
         demo.register,
         dataset.register,
         view.register,
         evaluate.register,
+        train.register,
         bench.register,
         seg.register,
     ]
