@@ -64,3 +64,14 @@ def test_intervals_stay_inside_the_metric_range() -> None:
     s = summarize([_rec(0, 0.0, 0.0), _rec(0, 0.0, 0.1), _rec(0, 0.0, 20.0)])
     assert s["ci95"]["distance_to_goal"]["ci95_low"] == 0.0
     assert s["ci95"]["spl"]["ci95_high"] <= 1.0
+
+
+def test_comparison_table_sits_beside_the_paper() -> None:
+    """A frontier run's row carries the paper's Gibson and HM3D figures for that baseline."""
+    from fsenav.eval.report import comparison_table
+
+    s = summarize([_rec(1, 0.5, 0.0), _rec(0, 0.0, 2.0)])
+    s.update(method="frontier", seg="gt")
+    row = comparison_table([s]).splitlines()[2]
+    assert row.startswith("| frontier | gt | 2 | 0.500 [")
+    assert "0.417 / 0.214" in row and "0.237 / 0.123" in row

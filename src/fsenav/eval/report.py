@@ -142,3 +142,56 @@ def markdown_table(
         cells += [f"{s.get(col, math.nan):.3f}" for col in extra_columns]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+PAPER_TABLE_I: dict[str, dict[str, float]] = {
+    "random-walk": {"gibson_sr": 0.030, "gibson_spl": 0.030, "hm3d_sr": 0.000, "hm3d_spl": 0.000},
+    "frontier": {"gibson_sr": 0.417, "gibson_spl": 0.214, "hm3d_sr": 0.237, "hm3d_spl": 0.123},
+    "random-sample": {"gibson_sr": 0.544, "gibson_spl": 0.288, "hm3d_sr": 0.300, "hm3d_spl": 0.143},
+    "semexp": {"gibson_sr": 0.652, "gibson_spl": 0.336, "hm3d_sr": 0.379, "hm3d_spl": 0.188},
+    "fse": {"gibson_sr": 0.715, "gibson_spl": 0.360, "hm3d_sr": 0.538, "hm3d_spl": 0.246},
+    "fse-no-policy": {"hm3d_sr": 0.465, "hm3d_spl": 0.217},
+    "fse-no-frontier-map": {"hm3d_sr": 0.470, "hm3d_spl": 0.218},
+}
+"""The paper's Table I (Gibson, HM3D) and Table II (HM3D ablations), by fsenav method name."""
+
+
+def comparison_table(summaries: Sequence[Mapping[str, Any]]) -> str:
+    """One row per evaluated run (``summary.json`` of ``fsenav eval``) beside the paper's figures.
+
+    Columns: our SR / SPL / SoftSPL / DTG with 95% intervals, the looser no-STOP success count,
+    and the paper's Gibson and HM3D SR / SPL for the same method (blank where it has none).
+    """
+    header = [
+        "method",
+        "seg",
+        "episodes",
+        "SR",
+        "SPL",
+        "SoftSPL",
+        "DTG (m)",
+        "SR no-STOP",
+        "paper Gibson SR / SPL",
+        "paper HM3D SR / SPL",
+    ]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for s in summaries:
+        paper = PAPER_TABLE_I.get(str(s["method"]), {})
+        gibson = (
+            f"{paper['gibson_sr']:.3f} / {paper['gibson_spl']:.3f}" if "gibson_sr" in paper else ""
+        )
+        hm3d = f"{paper['hm3d_sr']:.3f} / {paper['hm3d_spl']:.3f}" if "hm3d_sr" in paper else ""
+        cells = [
+            str(s["method"]),
+            str(s.get("seg", "")),
+            str(s["episodes"]),
+            _cell(s, "success", 3),
+            _cell(s, "spl", 3),
+            _cell(s, "soft_spl", 3),
+            _cell(s, "distance_to_goal", 2),
+            f"{s.get('success_no_stop', math.nan):.3f}",
+            gibson,
+            hm3d,
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,41 @@
+"""``fsenav report``: one Markdown table from several ``fsenav eval`` runs, beside the paper."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from fsenav.cli.common import SubParsers
+from fsenav.core.errors import FsenavError
+
+
+def register(sub: SubParsers) -> None:
+    parser = sub.add_parser(
+        "report", help="compare eval runs (their summary.json) in one table with the paper's"
+    )
+    parser.add_argument("runs", type=Path, nargs="+", help="output folders of `fsenav eval`")
+    parser.add_argument("--out", type=Path, help="also write the table to this Markdown file")
+    parser.set_defaults(func=_report)
+
+
+def _report(args: argparse.Namespace) -> int:
+    from fsenav.eval.report import comparison_table
+    from fsenav.io.atomic import write_text_atomic
+
+    summaries = []
+    for run in args.runs:
+        path = run / "summary.json"
+        try:
+            summaries.append(json.loads(path.read_text(encoding="utf-8")))
+        except FileNotFoundError:
+            raise FsenavError(
+                f"{path}: no summary; run `fsenav eval ... --out {run}` first"
+            ) from None
+        except json.JSONDecodeError as exc:
+            raise FsenavError(f"{path}: malformed summary ({exc.msg})") from None
+    table = comparison_table(summaries)
+    if args.out is not None:
+        write_text_atomic(args.out, table)
+    print(table, end="")
+    return 0
