@@ -36,6 +36,7 @@ from fsenav.core.categories import (
     map_channel,
 )
 from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
+from fsenav.core.habitat import FRAME_HEIGHT_PX, FRAME_WIDTH_PX, HFOV_DEG, MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.core.observations import ObservationSpec, check_observations
 from fsenav.frontier import FrontierConfig, extract_frontiers, frontier_candidates, score_frontiers
 from fsenav.mapping import MapperConfig, SemanticMapper
@@ -55,15 +56,15 @@ from fsenav.policy.classical import RandomSampleSelector
 class AgentConfig:
     """Settings of :class:`NavAgent` (defaults: Habitat's ObjectNav agent, the paper's FSE)."""
 
-    width_px: int = 640
+    width_px: int = FRAME_WIDTH_PX
     """Width of the incoming frames."""
-    height_px: int = 480
+    height_px: int = FRAME_HEIGHT_PX
     """Height of the incoming frames."""
-    hfov_deg: float = 79.0
+    hfov_deg: float = HFOV_DEG
     """Horizontal field of view of the camera."""
-    min_depth_m: float = 0.5
+    min_depth_m: float = MIN_DEPTH_M
     """Depth sensor minimum (Habitat clips here; a normalised 0 means no reading)."""
-    max_depth_m: float = 5.0
+    max_depth_m: float = MAX_DEPTH_M
     """Depth sensor maximum."""
     depth_normalized: bool = True
     """Depth arrives normalised to [0, 1] over [min, max] (Habitat's default)."""

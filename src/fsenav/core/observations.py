@@ -15,6 +15,7 @@ import numpy as np
 
 from fsenav.core.categories import GOAL_CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
+from fsenav.core.habitat import FRAME_HEIGHT_PX, FRAME_WIDTH_PX, MAX_DEPTH_M
 
 
 class ObservationFieldError(FsenavError, ValueError):
@@ -25,10 +26,10 @@ class ObservationFieldError(FsenavError, ValueError):
 class ObservationSpec:
     """What the agent expects: frame size and whether depth is normalised to [0, 1]."""
 
-    width_px: int = 640
-    height_px: int = 480
+    width_px: int = FRAME_WIDTH_PX
+    height_px: int = FRAME_HEIGHT_PX
     depth_normalized: bool = True
-    max_depth_m: float = 5.0
+    max_depth_m: float = MAX_DEPTH_M
     needs_semantic: bool = False
 
 

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fsenav.core.errors import FsenavError
+from fsenav.core.habitat import AGENT_RADIUS_M
 from fsenav.mapping.semantic_map import DEFAULT_CELL_M, DEFAULT_VISION_RANGE_M
 
 BoolArray = NDArray[np.bool_]
@@ -67,7 +68,7 @@ class FrontierConfig:
     cost_scale_m: float = 12.0
     """C = geodesic metres / cost_scale_m (half the local window); a fixed scale keeps a
     frontier's score independent of the other frontiers."""
-    agent_radius_m: float = 0.18
+    agent_radius_m: float = AGENT_RADIUS_M
     """Obstacles are dilated by this radius for the geodesic cost (Habitat's agent radius)."""
     fmm_downsample: int = 2
     """The cost field is computed on cells this many times coarser (1: exact resolution)."""

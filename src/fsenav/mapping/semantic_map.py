@@ -41,6 +41,7 @@ from fsenav.core.categories import (
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import CameraIntrinsics, Pose2D
 from fsenav.core.grid import GridSpec
+from fsenav.core.habitat import CAMERA_HEIGHT_M, MAX_DEPTH_M
 from fsenav.mapping.projection import (
     FrameProjection,
     MapInputError,
@@ -79,9 +80,9 @@ class MapperConfig:
     """Edge of the local window the policy and frontiers see, metres (480 cells at 5 cm)."""
     vision_range_m: float = DEFAULT_VISION_RANGE_M
     """Points farther than this ground-plane distance from the camera are not mapped."""
-    max_depth_m: float = 5.0
+    max_depth_m: float = MAX_DEPTH_M
     """Depth readings at or above this (and 0) mean "no return" (Habitat clips at 5 m)."""
-    camera_height_m: float = 0.88
+    camera_height_m: float = CAMERA_HEIGHT_M
     """Camera height above the floor (Habitat ObjectNav agent)."""
     obstacle_min_height_m: float = 0.25
     """Lowest point height above the floor that counts as an obstacle."""

@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
+from fsenav.core.habitat import CAMERA_HEIGHT_M, HFOV_DEG
 
 if TYPE_CHECKING:
     from fsenav.sim.scene import Scene
@@ -71,9 +72,9 @@ class SegDatasetConfig:
     """Frame width in pixels (the agent's processing resolution by default)."""
     height_px: int = 120
     """Frame height in pixels."""
-    hfov_deg: float = 79.0
+    hfov_deg: float = HFOV_DEG
     """Horizontal field of view, degrees (Habitat's ObjectNav camera)."""
-    camera_height_m: float = 0.88
+    camera_height_m: float = CAMERA_HEIGHT_M
     """Camera height above the floor, metres."""
     walk_fraction: float = 0.4
     """Share of frames taken along short walks (episode-like)."""

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.categories import CATEGORIES, GOAL_CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
+from fsenav.core.habitat import MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.perception.rednet import RedNet, RedNetConfig
 from fsenav.perception.seg_dataset import AugmentConfig, FrameBatch, augment_batch, load_dataset
@@ -68,9 +69,9 @@ class SegTrainConfig:
     """Write ``model.pt`` and ``train_state.pt`` this often (and at the end)."""
     log_every_steps: int = 25
     """TensorBoard scalars this often."""
-    min_depth_m: float = 0.5
+    min_depth_m: float = MIN_DEPTH_M
     """Depth clip range of the sensor the segmenter will see (Habitat: 0.5 m) ..."""
-    max_depth_m: float = 5.0
+    max_depth_m: float = MAX_DEPTH_M
     """... to 5.0 m; training depth is clipped to it exactly as inference de-normalises."""
     seed: int = 0
     """Seeds initialisation, shuffling and augmentation."""

@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
+from fsenav.core.habitat import MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.perception.rednet import RedNet, RedNetConfig
 
 ScoreArray = NDArray[np.float32]
@@ -261,9 +262,9 @@ class DepthFormat:
 
     normalized: bool = True
     """True: values in [0, 1] over ``[min_depth_m, max_depth_m]``; False: metres."""
-    min_depth_m: float = 0.5
+    min_depth_m: float = MIN_DEPTH_M
     """Habitat's ``MIN_DEPTH``: the distance a normalised 0 stands for."""
-    max_depth_m: float = 5.0
+    max_depth_m: float = MAX_DEPTH_M
     """Habitat's ``MAX_DEPTH``: the distance a normalised 1 stands for."""
 
     def to_metres(self, depth: NDArray[np.floating]) -> NDArray[np.float32]:

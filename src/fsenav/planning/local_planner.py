@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from fsenav.core.actions import Action
 from fsenav.core.geometry import Pose2D, wrap_angle
 from fsenav.core.grid import GridSpec
+from fsenav.core.habitat import AGENT_RADIUS_M, FORWARD_STEP_M, TURN_ANGLE_DEG
 from fsenav.planning.distance_field import DistanceField, DistanceFieldCache, mask_digest
 from fsenav.planning.errors import (
     AgentOutsideMapError,
@@ -62,7 +63,7 @@ def length_to_cells(length_m: float, cell_m: float) -> int:
 class PlannerConfig:
     """Settings of :class:`LocalPlanner`; defaults follow REFERENCE.md section 4 (5 cm cells)."""
 
-    agent_radius_m: float = 0.18
+    agent_radius_m: float = AGENT_RADIUS_M
     """Agent radius; obstacles are dilated by a disk of floor(radius / cell) cells (3 at 5 cm)."""
     goal_dilation_m: float = 0.5
     """Goal cells are dilated by a disk of this radius (10 cells at 5 cm)."""
@@ -72,9 +73,9 @@ class PlannerConfig:
     """The short-term goal lies this far (straight line) down the distance field."""
     turn_threshold_deg: float = 15.0
     """Turn instead of stepping forward when the heading error to the short-term goal exceeds."""
-    turn_angle_deg: float = 30.0
+    turn_angle_deg: float = TURN_ANGLE_DEG
     """The simulator's turn per TURN_LEFT / TURN_RIGHT action."""
-    forward_step_m: float = 0.25
+    forward_step_m: float = FORWARD_STEP_M
     """The simulator's displacement per MOVE_FORWARD action."""
     collision_threshold_m: float = 0.10
     """A MOVE_FORWARD that moved less than this is a collision."""

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fsenav.core.errors import FsenavError
+from fsenav.core.habitat import HFOV_DEG
 
 
 class RewardConfigError(FsenavError, ValueError):
@@ -54,7 +55,7 @@ class RewardConfig:
     """Edge of a coarse coverage cell, metres (a multiple of the map cell)."""
     view_range_m: float = 5.0
     """A coarse cell counts as observed when its centre is within this distance..."""
-    hfov_deg: float = 79.0
+    hfov_deg: float = HFOV_DEG
     """... and within this horizontal field of view of the heading (or holds the agent)."""
 
     def __post_init__(self) -> None:

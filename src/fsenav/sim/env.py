@@ -23,6 +23,15 @@ from numpy.typing import NDArray
 from fsenav.core.categories import GOAL_CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import world_to_episodic
+from fsenav.core.habitat import (
+    CAMERA_HEIGHT_M,
+    FRAME_HEIGHT_PX,
+    FRAME_WIDTH_PX,
+    HFOV_DEG,
+    MAX_DEPTH_M,
+    MAX_EPISODE_STEPS,
+    MIN_DEPTH_M,
+)
 from fsenav.eval import metrics
 from fsenav.sim.episodes import DatasetSceneLoader, ObjectNavEpisode, load_split
 from fsenav.sim.kinematics import (
@@ -58,23 +67,23 @@ class FrameRenderer(Protocol):
 class EnvConfig:
     """Sensors, episode limits and motion of :class:`ObjectNavEnv` (Habitat ObjectNav defaults)."""
 
-    width_px: int = 640
+    width_px: int = FRAME_WIDTH_PX
     """Image width, pixels."""
-    height_px: int = 480
+    height_px: int = FRAME_HEIGHT_PX
     """Image height, pixels."""
-    hfov_deg: float = 79.0
+    hfov_deg: float = HFOV_DEG
     """Horizontal field of view, degrees."""
-    camera_height_m: float = 0.88
+    camera_height_m: float = CAMERA_HEIGHT_M
     """Camera height above the floor, metres."""
-    min_depth_m: float = 0.5
+    min_depth_m: float = MIN_DEPTH_M
     """Depth readings are clipped below at this distance, metres."""
-    max_depth_m: float = 5.0
+    max_depth_m: float = MAX_DEPTH_M
     """Depth readings are clipped above at this distance, metres."""
     normalize_depth: bool = True
     """Report depth as ``(d - min) / (max - min)`` in [0, 1] (Habitat's default)."""
     semantic_sensor: bool = False
     """Add the ground-truth ``semantic`` observation (1-based category ids, 0 background)."""
-    max_steps: int = 500
+    max_steps: int = MAX_EPISODE_STEPS
     """Actions per episode before it is truncated."""
     success_distance_m: float = metrics.DEFAULT_SUCCESS_DISTANCE_M
     """STOP within this geodesic distance of a goal view point succeeds, metres."""

@@ -50,6 +50,7 @@ from fsenav.core.categories import (
 )
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import heading_to_quaternion, quaternion_to_heading
+from fsenav.core.habitat import HFOV_DEG
 from fsenav.io.atomic import write_json_atomic
 from fsenav.sim.gltf_io import load_scene, save_scene
 from fsenav.sim.houses import GENERATOR_VERSION, generate_house
@@ -610,7 +611,7 @@ class EpisodeGenConfig:
     success around them then cover the whole view region."""
     view_point_max_distance_m: float = 1.0
     """View points lie within this distance of the object's bounding-box footprint, metres."""
-    hfov_deg: float = 79.0
+    hfov_deg: float = HFOV_DEG
     """Horizontal field of view of the camera, degrees (fixes the vertical one below)."""
     aspect_h_over_w: float = 480.0 / 640.0
     """Image height over width."""

@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.actions import NUM_ACTIONS, Action
 from fsenav.core.geometry import forward_xz, wrap_angle
+from fsenav.core.habitat import FORWARD_STEP_M, TURN_ANGLE_DEG
 from fsenav.sim.navigability import NavGrid
 
 __all__ = [
@@ -42,9 +43,9 @@ __all__ = [
 class KinematicsConfig:
     """Step sizes of the discrete actions (Habitat's ObjectNav defaults)."""
 
-    forward_step_m: float = 0.25
+    forward_step_m: float = FORWARD_STEP_M
     """Distance of one ``MOVE_FORWARD``, metres."""
-    turn_angle_deg: float = 30.0
+    turn_angle_deg: float = TURN_ANGLE_DEG
     """Rotation of one ``TURN_LEFT`` / ``TURN_RIGHT``, degrees."""
     collision_substep_m: float = 0.01
     """Longest sub-step of a forward move checked for collision, metres."""

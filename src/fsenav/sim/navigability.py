@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from fsenav.core.errors import FsenavError
+from fsenav.core.habitat import AGENT_HEIGHT_M, AGENT_RADIUS_M, CAMERA_HEIGHT_M
 from fsenav.sim.scene import Scene
 
 BoolGrid = NDArray[np.bool_]
@@ -60,9 +61,9 @@ class NavGridConfig:
 
     cell_m: float = 0.05
     """Cell edge length, metres."""
-    agent_radius_m: float = 0.18
+    agent_radius_m: float = AGENT_RADIUS_M
     """Radius of the cylinder agent, metres: navigable cells have at least this clearance."""
-    agent_height_m: float = 0.88
+    agent_height_m: float = AGENT_HEIGHT_M
     """Height of the cylinder agent, metres."""
     obstacle_min_height_m: float = 0.05
     """Bottom of the obstacle band above the floor, metres (rugs and thresholds lie below it)."""
@@ -72,7 +73,7 @@ class NavGridConfig:
     """Up-facing triangles at most this high count as floor, metres."""
     floor_min_normal_y: float = 0.9
     """Minimum ``y`` component of a floor triangle's unit normal."""
-    camera_height_m: float = 0.88
+    camera_height_m: float = CAMERA_HEIGHT_M
     """Geometry spanning this height blocks the view (the ``view_blocking`` grid), metres."""
     padding_m: float = 0.5
     """Empty margin added around the mesh bounds, metres."""

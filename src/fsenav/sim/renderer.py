@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import CameraIntrinsics, forward_xz
+from fsenav.core.habitat import CAMERA_HEIGHT_M, FRAME_HEIGHT_PX, FRAME_WIDTH_PX, HFOV_DEG
 from fsenav.sim.primitives import Appearance, box, cylinder
 from fsenav.sim.scene import Lighting, Pattern, Room, Scene, SceneMesh
 
@@ -55,13 +56,13 @@ class RendererUnavailableError(FsenavError):
 class RendererConfig:
     """Image size and camera of a :class:`Renderer` (Habitat ObjectNav defaults)."""
 
-    width_px: int = 640
+    width_px: int = FRAME_WIDTH_PX
     """Image width in pixels."""
-    height_px: int = 480
+    height_px: int = FRAME_HEIGHT_PX
     """Image height in pixels."""
-    hfov_deg: float = 79.0
+    hfov_deg: float = HFOV_DEG
     """Horizontal field of view in degrees (the vertical one follows from the aspect ratio)."""
-    camera_height_m: float = 0.88
+    camera_height_m: float = CAMERA_HEIGHT_M
     """Height of the optical centre above the agent's base (the floor), metres."""
     near_m: float = 0.05
     """Near clipping distance along the optical axis, metres; closer surfaces are not drawn."""
