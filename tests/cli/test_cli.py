@@ -163,3 +163,24 @@ def test_demo_records_an_agent_episode(tmp_path: Path, capsys: pytest.CaptureFix
     assert metrics["steps"] >= 1 and 0.0 <= metrics["spl"] <= 1.0
     assert Path(metrics["video"]).stat().st_size > 1000
     assert (tmp_path / "house_map.png").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "keys"),
+    [
+        (
+            ["bench", "sim", "--houses", "1", "--frames", "3", "--env-steps", "3", "--json"],
+            {"scene_gen_s", "render_fps_640x480", "render_fps_160x120", "env_steps_per_s_640x480"},
+        ),
+        (["bench", "policy", "--json"], {"policy_ms", "parameters"}),
+        (["bench", "seg", "--threads", "1", "--json"], {"median_ms"}),
+    ],
+)
+def test_bench_prints_one_json_object(
+    args: list[str], keys: set[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Each benchmark prints one JSON object holding its figures (values are not judged here)."""
+    assert main(args) == 0
+    result = _last_json(capsys)
+    assert keys <= set(result)
+    assert all(result[k] > 0 for k in keys)

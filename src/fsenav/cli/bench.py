@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from fsenav.cli.common import SubParsers, positive_int
+from fsenav.cli.common import SubParsers, positive_int, resolution
 
 
 def register(sub: SubParsers) -> None:
@@ -22,6 +22,18 @@ def register(sub: SubParsers) -> None:
     agent.add_argument("--episodes", type=positive_int, default=4, help="val episodes timed")
     agent.add_argument("--json", action="store_true", help="print one JSON object")
     agent.set_defaults(func=_bench_agent)
+    seg = targets.add_parser("seg", help="learned segmenter inference per frame")
+    seg.add_argument("--preset", default="cpu", choices=("cpu", "paper"), help="network preset")
+    seg.add_argument("--size", type=resolution, default=(160, 120), help="frame WIDTHxHEIGHT")
+    seg.add_argument("--threads", type=positive_int, default=2, help="torch CPU threads")
+    seg.add_argument("--json", action="store_true", help="print one JSON object")
+    seg.set_defaults(func=_bench_seg)
+    policy = targets.add_parser("policy", help="global policy inference per decision")
+    policy.add_argument("--preset", default="cpu", choices=("cpu", "paper"), help="network preset")
+    policy.add_argument("--method", default="fse", help="fse, semexp or fse-no-frontier-map")
+    policy.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads")
+    policy.add_argument("--json", action="store_true", help="print one JSON object")
+    policy.set_defaults(func=_bench_policy)
 
 
 def _print(result: dict[str, Any], as_json: bool) -> None:
@@ -46,4 +58,26 @@ def _bench_agent(args: argparse.Namespace) -> int:
     from fsenav.bench.agent_bench import AgentBenchConfig, run_agent_benchmark
 
     _print(run_agent_benchmark(AgentBenchConfig(episodes=args.episodes)), args.json)
+    return 0
+
+
+def _bench_seg(args: argparse.Namespace) -> int:
+    from fsenav.perception.segmenter import benchmark_segmenter
+
+    width, height = args.size
+    result = benchmark_segmenter(args.preset, width, height, num_threads=args.threads)
+    _print(dict(result), args.json)
+    return 0
+
+
+def _bench_policy(args: argparse.Namespace) -> int:
+    from fsenav.rl.global_env import GlobalEnvConfig
+    from fsenav.rl.networks import PolicyNetConfig, benchmark_policy
+    from fsenav.rl.policy_io import PolicyIOConfig
+
+    env = GlobalEnvConfig.preset(args.preset, args.method)
+    io = PolicyIOConfig(method=env.method, pool=env.pool, semexp_grid=env.semexp_grid)
+    net = PolicyNetConfig.preset(args.preset)
+    result = benchmark_policy(net, io.observation_space(), io.action_space(), threads=args.threads)
+    _print(dict(result), args.json)
     return 0
