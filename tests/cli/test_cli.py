@@ -184,3 +184,41 @@ def test_bench_prints_one_json_object(
     result = _last_json(capsys)
     assert keys <= set(result)
     assert all(result[k] > 0 for k in keys)
+
+
+def test_eval_video_writes_one_mp4_per_episode(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`eval --video` records each episode of a map-based method as MP4 plus a final map."""
+    from fsenav.sim.episodes import load_split
+
+    episodes = load_split(DATASET, "val")
+    easiest = min(episodes, key=lambda e: e.info.geodesic_distance)
+    split = tmp_path / "one" / "val"
+    from fsenav.sim.episodes import write_episode_file
+
+    (split / "content").mkdir(parents=True)
+    write_episode_file(split / "content" / easiest.scene_id.replace(".glb", ".json.gz"), [easiest])
+    manifest = json.loads((DATASET / "val" / "scenes.json").read_text())
+    name = easiest.scene_id.replace(".glb", "")
+    manifest["scenes"] = {name: manifest["scenes"][name]}
+    (split / "scenes.json").write_text(json.dumps(manifest))
+    (split / "val.json.gz").write_bytes((DATASET / "val" / "val.json.gz").read_bytes())
+    code = main(
+        [
+            "eval",
+            "--method",
+            "frontier",
+            "--split",
+            str(split),
+            "--workers",
+            "1",
+            "--video",
+            "--out",
+            str(tmp_path / "o"),
+        ]
+    )
+    assert code == 0
+    videos = list((tmp_path / "o" / "videos").glob("*.mp4"))
+    assert [v.stem for v in videos] == [easiest.episode_id]
+    assert (tmp_path / "o" / "videos" / f"{easiest.episode_id}_map.png").exists()

@@ -141,7 +141,8 @@ def _run_one(index: int) -> dict[str, Any]:
     obs, info = env.reset(options={"episode_index": index})
     episode = env.episode
     agent.reset(seed=episode_seed(config.seed, episode.episode_id))
-    recorder = _recorder(config, episode.episode_id)
+    # Agents without a map (random walk) have nothing to draw beside the camera.
+    recorder = _recorder(config, episode.episode_id) if hasattr(agent, "mapper") else None
     start = time.perf_counter()
     while True:
         action = agent.act(obs)
