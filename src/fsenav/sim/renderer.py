@@ -285,6 +285,7 @@ class Renderer:
 
     def __init__(self, config: RendererConfig = RendererConfig()) -> None:
         self._ctx = _create_context()  # and makes it current
+        self._gl_renderer = str(self._ctx.info.get("GL_RENDERER", "unknown"))
         self._config = config
         self._program = self._ctx.program(
             vertex_shader=_shader_source("scene.vert.glsl"),
@@ -311,7 +312,7 @@ class Renderer:
     @property
     def gl_renderer(self) -> str:
         """The OpenGL implementation's name, e.g. ``llvmpipe (LLVM 15.0.6, 256 bits)``."""
-        return str(self._ctx.info["GL_RENDERER"])
+        return self._gl_renderer
 
     def set_resolution(self, width_px: int, height_px: int) -> None:
         """Change the image size (the field of view stays); reallocates the framebuffer."""
