@@ -25,3 +25,16 @@ def test_gz_suffix_writes_gzipped_json(tmp_path: Path) -> None:
     target = tmp_path / "split" / "val.json.gz"
     write_json_atomic(target, {"episodes": [1, 2]})
     assert json.loads(gzip.decompress(target.read_bytes())) == {"episodes": [1, 2]}
+
+
+def test_written_files_get_the_usual_permissions(tmp_path: Path) -> None:
+    """Atomic writes leave files readable by others under a 022 umask (not mkstemp's 0600)."""
+    import os
+
+    old = os.umask(0o022)
+    try:
+        target = tmp_path / "a.txt"
+        write_text_atomic(target, "x")
+    finally:
+        os.umask(old)
+    assert target.stat().st_mode & 0o777 == 0o644

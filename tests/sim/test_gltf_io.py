@@ -64,16 +64,14 @@ def test_failed_write_keeps_previous_files(
     path = tmp_path / "h.glb"
     save_scene(scene, path)
     before = path.read_bytes(), semantic_path(path).read_bytes()
-    real = gltf_io._atomic_write
-    calls = []
+    real = Path.write_bytes
 
-    def flaky(p: Path, data: bytes) -> Path:
-        calls.append(p)
-        if len(calls) == 2:
+    def flaky(self: Path, data: bytes) -> int:
+        if self.name.startswith(".h.semantic.json"):
             raise OSError("disk full")
-        return real(p, data)
+        return real(self, data)
 
-    monkeypatch.setattr(gltf_io, "_atomic_write", flaky)
+    monkeypatch.setattr(Path, "write_bytes", flaky)
     with pytest.raises(OSError):
         save_scene(generate_house(12), path)
     assert (path.read_bytes(), semantic_path(path).read_bytes()) == before

@@ -25,7 +25,7 @@ def register(sub: SubParsers) -> None:
     parser.add_argument(
         "--split", default="val", help="split of the committed dataset, or a folder"
     )
-    parser.add_argument("--episode", type=int, default=7, help="episode index within the split")
+    parser.add_argument("--episode", type=int, default=45, help="episode index within the split")
     parser.add_argument("--size", type=resolution, default=(640, 480), help="frame WIDTHxHEIGHT")
     parser.add_argument("--tour", action="store_true", help="an oracle tour of a house instead")
     parser.add_argument("--house-seed", type=int, default=1_000_000, help="house of the tour")

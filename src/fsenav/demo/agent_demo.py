@@ -39,7 +39,7 @@ class AgentDemoConfig:
     """Segmenter spec (``gt``, ``learned``, ...)."""
     split: str = "val"
     """Split name of the committed dataset, or a dataset folder."""
-    episode: int = 7
+    episode: int = 45
     """Index of the episode within the split."""
     width_px: int = 640
     """Frame width."""
@@ -100,6 +100,7 @@ def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -
             if terminated or truncated:
                 break
     seconds = time.perf_counter() - start
+    recorder.add(obs["rgb"], agent, episode.object_category, info)  # the outcome
     recorded = recorder.close(info)
     outcome = "success" if info["success"] else "failure"
     label = f"{config.method}: find {episode.object_category} -> {outcome}, SPL {info['spl']:.2f}"

@@ -151,7 +151,8 @@ def _run_one(index: int) -> dict[str, Any]:
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
-    if recorder is not None:
+    if recorder is not None:  # a last frame showing the outcome
+        recorder.add(obs["rgb"], agent, episode.object_category, info)
         recorder.close(info)
     return _record(episode, info, terminated, time.perf_counter() - start, env.config)
 

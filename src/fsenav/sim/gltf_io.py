@@ -45,9 +45,7 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import re
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +55,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.categories import canonical_category
 from fsenav.core.errors import FsenavError
+from fsenav.io.atomic import atomic_path
 from fsenav.sim.scene import (
     STRUCTURE_INSTANCE_ID,
     Door,
@@ -191,20 +190,6 @@ def _instance_dict(o: ObjectInstance) -> dict[str, Any]:
     return d
 
 
-def _atomic_write(path: Path, data: bytes) -> Path:
-    """Write ``data`` to a temp file beside ``path``; return the temp path (not yet renamed)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return Path(tmp)
-
-
 def save_scene(scene: Scene, glb_path: Path) -> None:
     """Write ``<name>.glb`` and ``<name>.semantic.json`` atomically.
 
@@ -216,14 +201,10 @@ def save_scene(scene: Scene, glb_path: Path) -> None:
     json_path = semantic_path(glb_path)
     glb_data = glb_bytes(scene.mesh)
     json_data = (json.dumps(semantic_dict(scene), indent=1) + "\n").encode()
-    tmp_glb = _atomic_write(glb_path, glb_data)
-    try:
-        tmp_json = _atomic_write(json_path, json_data)
-    except BaseException:
-        tmp_glb.unlink(missing_ok=True)
-        raise
-    os.replace(tmp_glb, glb_path)
-    os.replace(tmp_json, json_path)
+    # Both files are complete before either is renamed into place.
+    with atomic_path(glb_path, ".glb") as tmp_glb, atomic_path(json_path, ".json") as tmp_json:
+        tmp_glb.write_bytes(glb_data)
+        tmp_json.write_bytes(json_data)
 
 
 # --------------------------------------------------------------------------------------------
