@@ -261,7 +261,7 @@ def write_summary(
     summary = summarize(records)
     summary["method"] = config.method
     summary["split"] = split
-    summary["seg"] = config.seg
+    summary["seg"] = config.seg if config.method != "random-walk" else "-"  # it sees no pixels
     summary["per_category"] = summarize_by(records, "object_category")
     summary["seconds_this_run"] = round(seconds, 1)
     summary["config"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()}
