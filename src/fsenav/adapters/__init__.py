@@ -1,0 +1,1 @@
+"""Bridges to foreign frameworks; the only modules that may import them."""
