@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from fsenav.sim.episode_generation import generate_split
 from fsenav.sim.episodes import (
     DatasetSceneLoader,
-    generate_split,
     load_split,
     read_manifest,
     scene_seeds,

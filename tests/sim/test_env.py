@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env
 
 from fsenav.core.geometry import heading_to_quaternion
 from fsenav.sim.env import EnvConfig, ObjectNavEnv, benchmark_env_steps
-from fsenav.sim.episodes import generate_scene_episodes
+from fsenav.sim.episode_generation import generate_scene_episodes
 from fsenav.sim.kinematics import Action, ActuationNoiseConfig, AgentState, step_agent
 from fsenav.sim.noise import DepthNoiseConfig
 from fsenav.sim.scene import Scene

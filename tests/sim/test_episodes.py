@@ -11,16 +11,18 @@ import numpy as np
 import pytest
 
 from fsenav.core.errors import FsenavError
+from fsenav.sim.episode_generation import (
+    EpisodeGenConfig,
+    generate_scene_episodes,
+    generate_split,
+    object_view_points,
+)
 from fsenav.sim.episodes import (
     SPLIT_SEED_BASES,
     DatasetSceneLoader,
     EpisodeFileError,
-    EpisodeGenConfig,
     UnknownSplitError,
-    generate_scene_episodes,
-    generate_split,
     load_split,
-    object_view_points,
     read_episode_file,
     read_manifest,
     scene_seeds,
@@ -195,13 +197,14 @@ def test_unknown_split_is_a_typed_error(dataset: Path) -> None:
     ("content", "needle"),
     [
         (b"not gzip at all", "not a gzipped JSON"),
-        (gzip.compress(b"{ broken json"), "not a gzipped JSON"),
-        (gzip.compress(b'{"no_episodes": []}'), "missing field 'episodes'"),
+        (gzip.compress(b"{ broken json", mtime=0), "not a gzipped JSON"),
+        (gzip.compress(b'{"no_episodes": []}', mtime=0), "missing field 'episodes'"),
         (
-            gzip.compress(json.dumps({"episodes": [{"episode_id": "0"}]}).encode()),
+            gzip.compress(json.dumps({"episodes": [{"episode_id": "0"}]}).encode(), mtime=0),
             "episodes[0]: missing field 'scene_id'",
         ),
     ],
+    ids=["not-gzip", "broken-json", "no-episodes", "no-scene-id"],  # stable across workers
 )
 def test_malformed_file_is_a_one_line_error(tmp_path: Path, content: bytes, needle: str) -> None:
     """Malformed episode files raise EpisodeFileError (an FsenavError) naming file and field."""

@@ -43,7 +43,8 @@ def _median_generation_s(seeds: list[int]) -> float:
 
 def _env_step_rate(config: SimBenchConfig) -> dict[str, float]:
     from fsenav.sim.env import EnvConfig, ObjectNavEnv
-    from fsenav.sim.episodes import DatasetSceneLoader, generate_split, load_split
+    from fsenav.sim.episode_generation import generate_split
+    from fsenav.sim.episodes import DatasetSceneLoader, load_split
 
     with tempfile.TemporaryDirectory() as tmp:
         generate_split("val", 1, 5, config.seed, Path(tmp))

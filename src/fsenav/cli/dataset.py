@@ -43,7 +43,8 @@ def register(sub: SubParsers) -> None:
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from fsenav.sim.episodes import generate_split, scene_seeds
+    from fsenav.sim.episode_generation import generate_split
+    from fsenav.sim.episodes import scene_seeds
 
     scene_seeds(args.split, args.scenes, args.seed)  # bad split or seed: fail before any output
     bar = tqdm(total=args.scenes, desc=f"split {args.split}", unit="house")

@@ -170,6 +170,7 @@ def _generate_episodes(
     source: EpisodeSourceConfig,
 ) -> tuple[list[ObjectNavEpisode], Callable[[str], Scene]]:
     from fsenav.sim import episodes as ep
+    from fsenav.sim.episode_generation import generate_scene_episodes
     from fsenav.sim.houses import generate_house
 
     seeds: dict[str, int] = {}
@@ -178,7 +179,7 @@ def _generate_episodes(
         name = ep.scene_id_for_seed(house_seed)
         scene = generate_house(house_seed, scene_id=name)
         rng = np.random.default_rng([house_seed, 0x0E715])
-        found, _ = ep.generate_scene_episodes(scene, source.episodes_per_scene, rng)
+        found, _ = generate_scene_episodes(scene, source.episodes_per_scene, rng)
         episodes += found
         seeds[name] = house_seed
     return episodes, _HouseLoader(seeds)

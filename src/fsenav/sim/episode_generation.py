@@ -1,0 +1,376 @@
+"""ObjectNav episode generation (issue 2, item 6): view points, starts, whole splits.
+
+Generation (:func:`generate_split`), per scene: a :class:`~fsenav.sim.navigability.NavGrid`;
+for each goal object its view points (navigable positions on a 0.1 m lattice within 1.0 m of
+its bounding-box footprint from which it is visible, :func:`object_view_points`); start
+positions sampled on the navigable floor (largest component) and kept when the geodesic
+distance to the nearest view point of the category is 1-30 m and at least 1.05 times the
+straight-line distance (Habitat's rejection of trivial straight-line episodes); categories
+taken in turn so they stay balanced. Scene seeds of different splits come from disjoint
+ranges (:data:`SPLIT_SEED_BASES`), so train and val never share a house.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fsenav.core.categories import GOAL_CATEGORIES, canonical_category, category_id, task_id
+from fsenav.core.geometry import heading_to_quaternion
+from fsenav.core.habitat import HFOV_DEG
+from fsenav.io.atomic import write_json_atomic
+from fsenav.sim.episodes import (
+    SCENES_FOLDER,
+    EpisodeInfo,
+    ObjectGoal,
+    ObjectNavEpisode,
+    ViewPoint,
+    category_maps,
+    goals_key,
+    scene_id_for_seed,
+    scene_seeds,
+    split_dir,
+    write_episode_file,
+    write_manifest,
+)
+from fsenav.sim.gltf_io import save_scene
+from fsenav.sim.houses import generate_house
+from fsenav.sim.navigability import DistanceField, NavGrid, NavGridConfig, NoNavigableTargetError
+from fsenav.sim.scene import ObjectInstance, Scene
+
+
+@dataclass(frozen=True)
+class EpisodeGenConfig:
+    """Rules of :func:`generate_scene_episodes` (ObjectNav-v1 conventions)."""
+
+    navgrid: NavGridConfig = field(default_factory=NavGridConfig)
+    """How each scene is rasterised."""
+    view_point_spacing_m: float = 0.1
+    """Lattice spacing of view points, metres (a multiple of the cell size): 0.1 m disks of
+    success around them then cover the whole view region."""
+    view_point_max_distance_m: float = 1.0
+    """View points lie within this distance of the object's bounding-box footprint, metres."""
+    hfov_deg: float = HFOV_DEG
+    """Horizontal field of view of the camera, degrees (fixes the vertical one below)."""
+    aspect_h_over_w: float = 480.0 / 640.0
+    """Image height over width."""
+    min_geodesic_m: float = 1.0
+    """Shortest accepted start-to-goal geodesic distance, metres."""
+    max_geodesic_m: float = 30.0
+    """Longest accepted start-to-goal geodesic distance, metres."""
+    min_geodesic_ratio: float = 1.05
+    """Starts whose geodesic / Euclidean distance is below this are rejected (too easy)."""
+    max_start_attempts: int = 300
+    """Start positions tried per episode before its category is given up in this scene."""
+    categories: tuple[str, ...] = GOAL_CATEGORIES
+    """Goal categories to make episodes for."""
+
+    @property
+    def vfov_half_rad(self) -> float:
+        """Half the vertical field of view, radians."""
+        return math.atan(self.aspect_h_over_w * math.tan(math.radians(self.hfov_deg) / 2))
+
+
+_FOOTPRINT_SAMPLES: Final[NDArray[np.float64]] = np.array(
+    [(u, v) for u in (0.1, 0.5, 0.9) for v in (0.1, 0.5, 0.9)], dtype=np.float64
+)
+"""Fractions across the footprint of the 3 x 3 points whose visibility makes the ``iou``."""
+
+
+def _footprint_distance(xz: NDArray[np.float64], obj: ObjectInstance) -> NDArray[np.float64]:
+    """Ground-plane distance from (N, 2) points to the object's bounding-box footprint."""
+    dx = np.maximum(np.maximum(obj.bbox_min[0] - xz[:, 0], 0.0), xz[:, 0] - obj.bbox_max[0])
+    dz = np.maximum(np.maximum(obj.bbox_min[2] - xz[:, 1], 0.0), xz[:, 1] - obj.bbox_max[2])
+    return np.asarray(np.hypot(dx, dz))
+
+
+def _candidate_cells(grid: NavGrid, obj: ObjectInstance, config: EpisodeGenConfig) -> NDArray:
+    """Navigable lattice cells within the view distance of the footprint: (N, 2) ``[x, z]``."""
+    step = max(round(config.view_point_spacing_m / grid.cell_m), 1)
+    reach = config.view_point_max_distance_m + grid.cell_m
+    i0, j0 = grid.world_to_cell(obj.bbox_min[0] - reach, obj.bbox_min[2] - reach)
+    i1, j1 = grid.world_to_cell(obj.bbox_max[0] + reach, obj.bbox_max[2] + reach)
+    rows = np.arange(max(i0, 0), min(i1 + 1, grid.shape[0]))
+    cols = np.arange(max(j0, 0), min(j1 + 1, grid.shape[1]))
+    rows, cols = rows[rows % step == 0], cols[cols % step == 0]
+    ii, jj = np.meshgrid(rows, cols, indexing="ij")
+    ij = np.stack([ii.ravel(), jj.ravel()], axis=1)
+    ij = ij[grid.navigable[ij[:, 0], ij[:, 1]]]
+    xz = grid.cells_to_world(ij)
+    near = _footprint_distance(xz, obj) <= config.view_point_max_distance_m
+    return xz[near]
+
+
+def _footprint_mask(grid: NavGrid, obj: ObjectInstance) -> NDArray[np.bool_]:
+    """Cells of the object's footprint, dilated by one cell (its own rasterised outline)."""
+    mask = np.zeros(grid.shape, dtype=bool)
+    i0, j0 = grid.world_to_cell(obj.bbox_min[0], obj.bbox_min[2])
+    i1, j1 = grid.world_to_cell(obj.bbox_max[0], obj.bbox_max[2])
+    mask[max(i0 - 1, 0) : max(i1 + 2, 0), max(j0 - 1, 0) : max(j1 + 2, 0)] = True
+    return mask
+
+
+def object_view_points(
+    grid: NavGrid, obj: ObjectInstance, config: EpisodeGenConfig = EpisodeGenConfig()
+) -> list[ViewPoint]:
+    """View points of one object: navigable, near it and with it in sight.
+
+    A candidate (a navigable cell centre on the :attr:`EpisodeGenConfig.view_point_spacing_m`
+    lattice within :attr:`EpisodeGenConfig.view_point_max_distance_m` of the footprint) is
+    kept when at least one of 3 x 3 points across the footprint is (a) in 2-D line of sight
+    on the view-blocking grid (the object's own footprint excluded) and (b) within the
+    camera's vertical field of view given the object's height range. ``iou`` is the fraction
+    of such points; the rotation faces the object's centre.
+    """
+    xz = _candidate_cells(grid, obj, config)
+    if len(xz) == 0:
+        return []
+    lo, hi = np.asarray(obj.bbox_min), np.asarray(obj.bbox_max)
+    samples = np.stack(
+        [
+            lo[0] + _FOOTPRINT_SAMPLES[:, 0] * (hi[0] - lo[0]),
+            lo[2] + _FOOTPRINT_SAMPLES[:, 1] * (hi[2] - lo[2]),
+        ],
+        axis=1,
+    )
+    n, s = len(xz), len(samples)
+    src = np.repeat(xz, s, axis=0)
+    dst = np.tile(samples, (n, 1))
+    sight = grid.line_of_sight_many(src, dst, ignore=_footprint_mask(grid, obj))
+    dist = np.maximum(np.hypot(*(dst - src).T), 1e-6)
+    reach = dist * math.tan(config.vfov_half_rad)
+    cam = config.navgrid.camera_height_m
+    in_fov = (hi[1] >= cam - reach) & (lo[1] <= cam + reach)
+    iou = (sight & in_fov).reshape(n, s).mean(axis=1)
+    centre = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[2] + hi[2])])
+    points = []
+    for k in np.flatnonzero(iou > 0):
+        dx, dz = centre - xz[k]
+        quat = heading_to_quaternion(math.atan2(-dx, -dz))
+        points.append(
+            ViewPoint(
+                position=(float(xz[k, 0]), grid.floor_y_m, float(xz[k, 1])),
+                rotation=(quat[0], quat[1], quat[2], quat[3]),
+                iou=float(iou[k]),
+            )
+        )
+    return points
+
+
+def make_goal(obj: ObjectInstance, view_points: list[ViewPoint], scene: Scene) -> ObjectGoal:
+    """Habitat's ObjectGoal of ``obj`` (room fields from the scene's rooms)."""
+    room_name = next((r.room_type for r in scene.rooms if r.room_id == obj.room_id), None)
+    return ObjectGoal(
+        position=obj.center,
+        object_id=obj.instance_id,
+        object_name=f"{obj.category}_{obj.instance_id}",
+        object_category=obj.category,
+        view_points=tuple(view_points),
+        object_name_id=category_id(obj.category),
+        room_id=str(obj.room_id),
+        room_name=room_name,
+    )
+
+
+@dataclass
+class _CategoryTargets:
+    """Goals of one category with their distance fields (per object, and their minimum)."""
+
+    goals: list[ObjectGoal]
+    fields: list[DistanceField]
+    combined: DistanceField
+    view_xz: NDArray[np.float64]
+
+    def closest_goal(self, x: float, z: float) -> int:
+        d = [f.at(x, z) for f in self.fields]
+        return self.goals[int(np.argmin(d))].object_id
+
+
+def _category_targets(
+    scene: Scene, grid: NavGrid, config: EpisodeGenConfig
+) -> dict[str, _CategoryTargets]:
+    out: dict[str, _CategoryTargets] = {}
+    for category in config.categories:
+        goals, fields = [], []
+        for obj in scene.objects_of(canonical_category(category)):
+            vps = object_view_points(grid, obj, config)
+            if not vps:
+                continue
+            xz = np.array([[vp.position[0], vp.position[2]] for vp in vps])
+            try:
+                fields.append(grid.distance_field_to_points(xz))
+            except NoNavigableTargetError:
+                continue
+            goals.append(make_goal(obj, vps, scene))
+        if goals:
+            combined = np.minimum.reduce([f.distance_m for f in fields])
+            ref = fields[0]
+            view_xz = np.array(
+                [[p.position[0], p.position[2]] for g in goals for p in g.view_points]
+            )
+            out[category] = _CategoryTargets(
+                goals,
+                fields,
+                DistanceField(combined, ref.origin_x_m, ref.origin_z_m, ref.cell_m),
+                view_xz,
+            )
+    return out
+
+
+def _try_start(
+    grid: NavGrid, target: _CategoryTargets, rng: np.random.Generator, config: EpisodeGenConfig
+) -> tuple[NDArray[np.float64], float, float] | None:
+    """A start position that passes the filters, with its geodesic and Euclidean distance."""
+    for _ in range(config.max_start_attempts):
+        pos = grid.sample_navigable(rng)
+        geo = target.combined.at(pos[0], pos[2])
+        if not config.min_geodesic_m <= geo <= config.max_geodesic_m:
+            continue
+        euclid = float(np.hypot(*(target.view_xz - pos[[0, 2]]).T).min())
+        if euclid > 0 and geo / euclid >= config.min_geodesic_ratio:
+            return pos, max(geo, euclid), euclid
+    return None
+
+
+def generate_scene_episodes(
+    scene: Scene,
+    num_episodes: int,
+    rng: np.random.Generator,
+    config: EpisodeGenConfig = EpisodeGenConfig(),
+    grid: NavGrid | None = None,
+) -> tuple[list[ObjectNavEpisode], dict[str, list[ObjectGoal]]]:
+    """Episodes and Habitat's goal table of one scene (see the module docstring for rules).
+
+    Categories are visited round-robin in a random order; a category whose goals admit no
+    valid start after :attr:`EpisodeGenConfig.max_start_attempts` tries is dropped, so a scene
+    can yield fewer episodes than asked.
+
+    Returns:
+        ``(episodes, goals_by_category)``, ids ``<scene>_<k:03d>``.
+    """
+    grid = grid if grid is not None else NavGrid.from_scene(scene, config.navgrid)
+    targets = _category_targets(scene, grid, config)
+    scene_file = f"{scene.scene_id}.glb"
+    goals_by_category = {goals_key(scene_file, c): t.goals for c, t in targets.items()}
+    order = [str(c) for c in rng.permutation(sorted(targets))]
+    episodes: list[ObjectNavEpisode] = []
+    turn = 0
+    while order and len(episodes) < num_episodes:
+        category = order[turn % len(order)]
+        found = _try_start(grid, targets[category], rng, config)
+        if found is None:
+            order.remove(category)
+            continue
+        turn += 1
+        pos, geo, euclid = found
+        quat = heading_to_quaternion(float(rng.uniform(-math.pi, math.pi)))
+        episodes.append(
+            ObjectNavEpisode(
+                episode_id=f"{scene.scene_id}_{len(episodes):03d}",
+                scene_id=scene_file,
+                start_position=(float(pos[0]), float(pos[1]), float(pos[2])),
+                start_rotation=(quat[0], quat[1], quat[2], quat[3]),
+                info=EpisodeInfo(geo, euclid, targets[category].closest_goal(pos[0], pos[2])),
+                object_category=category,
+                goals=tuple(targets[category].goals),
+            )
+        )
+    return episodes, goals_by_category
+
+
+@dataclass(frozen=True)
+class SplitSummary:
+    """What :func:`generate_split` wrote.
+
+    Attributes:
+        split: the split's name.
+        folder: ``DIR/<split>``.
+        scene_ids: the houses, in order.
+        num_episodes: episodes written.
+        episodes_per_category: counts by goal category.
+        seconds: wall time of the whole run.
+    """
+
+    split: str
+    folder: Path
+    scene_ids: tuple[str, ...]
+    num_episodes: int
+    episodes_per_category: dict[str, int]
+    seconds: float
+
+
+ProgressFn = Callable[[int, int, str], None]
+"""``progress(done, total, scene_id)`` after each scene."""
+
+
+def generate_split(
+    split: str,
+    num_scenes: int,
+    episodes_per_scene: int,
+    seed: int,
+    out_dir: Path | str,
+    save_glb: bool = False,
+    config: EpisodeGenConfig = EpisodeGenConfig(),
+    progress: ProgressFn | None = None,
+    scene_factory: Callable[[int, str], Scene] | None = None,
+) -> SplitSummary:
+    """Generate a split's houses and ObjectNav-v1 episode files under ``out_dir``.
+
+    Args:
+        split: one of :data:`SPLIT_SEED_BASES` (fixes the houses' seed range).
+        num_scenes: houses to generate.
+        episodes_per_scene: episodes asked per house (fewer if the house cannot give them).
+        seed: picks the block of house seeds within the split (:func:`scene_seeds`).
+        out_dir: the dataset folder ``DIR``.
+        save_glb: also write ``DIR/scenes/<scene>.glb`` (else houses are regenerated).
+        config: the episode rules.
+        progress: called after each scene.
+        scene_factory: ``(house_seed, scene_id) -> Scene``; defaults to
+            :func:`fsenav.sim.houses.generate_house` (tests pass hand-made scenes).
+
+    Raises:
+        UnknownSplitError: ``split`` is not known.
+        UnknownCategoryError: a category in ``config`` is not a goal category.
+    """
+    t0 = time.perf_counter()
+    seeds = scene_seeds(split, num_scenes, seed)
+    for c in config.categories:
+        task_id(c)
+    folder = split_dir(out_dir, split)
+    factory = scene_factory or _default_scene_factory
+    ids: list[str] = []
+    counts = dict.fromkeys(config.categories, 0)
+    total = 0
+    for k, house_seed in enumerate(seeds):
+        scene_id = scene_id_for_seed(house_seed)
+        scene = factory(house_seed, scene_id)
+        rng = np.random.default_rng([house_seed, 0x0E715])
+        episodes, goals = generate_scene_episodes(scene, episodes_per_scene, rng, config)
+        write_episode_file(folder / "content" / f"{scene_id}.json.gz", episodes, goals)
+        if save_glb:
+            _save_glb(scene, Path(out_dir) / SCENES_FOLDER / f"{scene_id}.glb")
+        ids.append(scene_id)
+        total += len(episodes)
+        for ep in episodes:
+            counts[ep.object_category] += 1
+        if progress is not None:
+            progress(k + 1, len(seeds), scene_id)
+    write_manifest(folder, dict(zip(ids, seeds, strict=True)), split, seed)
+    write_json_atomic(folder / f"{split}.json.gz", {"episodes": [], **category_maps()}, None)
+    return SplitSummary(split, folder, tuple(ids), total, counts, time.perf_counter() - t0)
+
+
+def _default_scene_factory(house_seed: int, scene_id: str) -> Scene:
+    scene: Scene = generate_house(house_seed, scene_id=scene_id)
+    return scene
+
+
+def _save_glb(scene: Scene, path: Path) -> None:
+    save_scene(scene, path)
