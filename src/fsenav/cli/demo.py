@@ -21,7 +21,10 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     parser.add_argument("--method", default="fse-no-policy", help=f"one of: {', '.join(METHODS)}")
-    parser.add_argument("--seg", default="gt", help="segmenter: gt, learned, FILE.pt, module:fn")
+    parser.add_argument(
+        "--seg",
+        help="segmenter: gt, learned, FILE.pt, module:fn (default: learned for learned policies)",
+    )
     parser.add_argument(
         "--split", default="val", help="split of the committed dataset, or a folder"
     )
@@ -46,10 +49,11 @@ def _demo(args: argparse.Namespace) -> int:
         print(json.dumps(record_tour(args.out, tour)))
         return 0
     from fsenav.demo.agent_demo import AgentDemoConfig, run_agent_demo
+    from fsenav.eval.methods import default_segmenter
 
     config = AgentDemoConfig(
         method=args.method,
-        seg=args.seg,
+        seg=args.seg if args.seg is not None else default_segmenter(args.method),
         split=args.split,
         episode=args.episode,
         width_px=width,

@@ -26,7 +26,10 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--episodes", type=positive_int, help="only the first N episodes")
     parser.add_argument("--workers", type=positive_int, default=2, help="parallel processes")
-    parser.add_argument("--seg", default="gt", help="segmenter: gt, learned, FILE.pt, module:fn")
+    parser.add_argument(
+        "--seg",
+        help="segmenter: gt, learned, FILE.pt, module:fn (default: learned for learned policies)",
+    )
     parser.add_argument("--video", action="store_true", help="an MP4 per episode in OUT/videos")
     parser.add_argument("--seed", type=int, default=0, help="run seed")
     parser.add_argument(
@@ -39,7 +42,7 @@ def register(sub: SubParsers) -> None:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from fsenav.eval.methods import LEARNED, learned_selector
+    from fsenav.eval.methods import LEARNED, default_segmenter, learned_selector
     from fsenav.eval.runner import EvalConfig, run_evaluation
 
     if args.method in LEARNED:  # fail here, in one line, not in every worker
@@ -52,7 +55,7 @@ def _eval(args: argparse.Namespace) -> int:
         dataset_dir=args.dataset_dir,
         episodes=args.episodes,
         workers=args.workers,
-        seg=args.seg,
+        seg=args.seg if args.seg is not None else default_segmenter(args.method),
         video=args.video,
         seed=args.seed,
         checkpoint=args.checkpoint,

@@ -102,6 +102,16 @@ def make_agent(
     return NavAgent(selector, load_segmenter(segmenter_spec), cfg)
 
 
+def default_segmenter(method: str) -> str:
+    """The segmenter a method runs with unless told otherwise.
+
+    The full FSE pipeline and the other learned policies use the learned RGB-D segmenter, as
+    in the paper; the classical baselines keep ground truth, which isolates exploration from
+    perception (RESULTS.md reports both).
+    """
+    return "learned" if method in LEARNED else "gt"
+
+
 def needs_semantic_sensor(segmenter_spec: str) -> bool:
     """Whether the env must render ground-truth semantics for this segmenter."""
     return segmenter_spec == "gt"
