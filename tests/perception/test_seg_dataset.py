@@ -106,18 +106,13 @@ def test_sizes_parse_as_width_by_height() -> None:
 
 def test_rendered_frames_are_labelled_with_the_visible_objects_category() -> None:
     """Rendering a toy room with a bed box: shapes/dtypes match, and bed pixels carry its id."""
-    pytest.importorskip("moderngl")
     from fsenav.core.categories import category_id
     from fsenav.perception.seg_dataset import render_scene_frames
-    from fsenav.sim.renderer import RendererUnavailableError
     from fsenav.sim.toy_scenes import open_room
 
     scene = open_room(objects=(("bed", (2.0, 0.0, 1.0), (4.0, 0.6, 3.0)),))
     config = SegDatasetConfig(frames_per_house=8, width_px=32, height_px=24, walk_length=4)
-    try:
-        frames = render_scene_frames(scene, config, np.random.default_rng(0))
-    except RendererUnavailableError as err:
-        pytest.skip(f"no OpenGL here: {err}")
+    frames = render_scene_frames(scene, config, np.random.default_rng(0))
     assert frames.rgb.shape == (8, 24, 32, 3) and frames.rgb.dtype == np.uint8
     assert frames.depth_mm.shape == (8, 24, 32) and frames.depth_mm.dtype == np.uint16
     assert frames.label.dtype == np.uint8

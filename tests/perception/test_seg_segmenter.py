@@ -13,7 +13,6 @@ from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.perception.rednet import RedNet, RedNetConfig
 from fsenav.perception.segmenter import (
-    DEFAULT_CHECKPOINT,
     CheckpointError,
     DepthFormat,
     GroundTruthSegmenter,
@@ -217,11 +216,12 @@ def test_unknown_specs_are_user_errors() -> None:
             load_segmenter(spec)
 
 
-@pytest.mark.skipif(DEFAULT_CHECKPOINT.exists(), reason="a default checkpoint is committed")
-def test_learned_without_committed_checkpoint_says_how_to_get_one() -> None:
-    """Until a checkpoint is committed, 'learned' fails with advice, not a traceback."""
-    with pytest.raises(CheckpointError, match="fsenav seg train"):
-        load_segmenter("learned")
+def test_missing_checkpoint_says_how_to_get_one(tmp_path: Path) -> None:
+    """A checkpoint path that does not exist fails with advice naming the file, not a traceback."""
+    missing = tmp_path / "nothing_here.pt"
+    with pytest.raises(CheckpointError, match="fsenav seg train") as err:
+        load_segmenter(str(missing))
+    assert "nothing_here.pt" in str(err.value)
 
 
 def test_benchmark_reports_inference_time() -> None:
