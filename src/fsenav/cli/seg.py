@@ -15,9 +15,12 @@ import argparse
 import json
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fsenav.core.errors import FsenavError
+
+if TYPE_CHECKING:
+    from fsenav.perception.seg_dataset import SegDatasetConfig
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -84,12 +87,12 @@ def _add_eval(sub: Any) -> None:
     p.set_defaults(func=run_eval)
 
 
-def run_dataset(args: argparse.Namespace) -> int:
-    """``fsenav seg dataset``."""
-    from fsenav.perception.seg_dataset import SegDatasetConfig, parse_size, write_dataset
+def _dataset_config(args: argparse.Namespace) -> SegDatasetConfig:
+    """The frames ``seg dataset`` and ``seg eval`` render, from their shared options."""
+    from fsenav.perception.seg_dataset import SegDatasetConfig, parse_size
 
     w, h = parse_size(args.size)
-    config = SegDatasetConfig(
+    return SegDatasetConfig(
         split=args.split,
         num_houses=args.houses,
         frames_per_house=args.frames_per_house,
@@ -97,6 +100,13 @@ def run_dataset(args: argparse.Namespace) -> int:
         height_px=h,
         seed=args.seed,
     )
+
+
+def run_dataset(args: argparse.Namespace) -> int:
+    """``fsenav seg dataset``."""
+    from fsenav.perception.seg_dataset import write_dataset
+
+    config = _dataset_config(args)
     out = write_dataset(config, args.out, progress=not args.no_progress)
     print(f"wrote {config.num_houses * config.frames_per_house} frames to {out}")
     return 0
@@ -141,10 +151,8 @@ def run_train(args: argparse.Namespace) -> int:
 
 def _eval_frames(args: argparse.Namespace) -> Any:
     from fsenav.perception.seg_dataset import (
-        SegDatasetConfig,
         iter_split_frames,
         load_dataset,
-        parse_size,
     )
     from fsenav.sim.episodes import SPLIT_SEED_BASES
 
@@ -153,15 +161,7 @@ def _eval_frames(args: argparse.Namespace) -> Any:
             known = ", ".join(SPLIT_SEED_BASES)
             raise FsenavError(f"--split {args.split!r} is neither a split ({known}) nor a folder")
         return [load_dataset(args.split)[1]]
-    w, h = parse_size(args.size)
-    config = SegDatasetConfig(
-        split=args.split,
-        num_houses=args.houses,
-        frames_per_house=args.frames_per_house,
-        width_px=w,
-        height_px=h,
-        seed=args.seed,
-    )
+    config = _dataset_config(args)
     return iter_split_frames(config)
 
 
