@@ -75,3 +75,15 @@ def test_comparison_table_sits_beside_the_paper() -> None:
     row = comparison_table([s]).splitlines()[2]
     assert row.startswith("| frontier | gt | 2 | 0.500 [")
     assert "0.417 / 0.214" in row and "0.237 / 0.123" in row
+
+
+def test_failure_counts_by_hand() -> None:
+    """One wrong STOP, one time-out, one success walking twice the geodesic."""
+    from fsenav.eval.runner import failure_counts
+
+    records = [
+        {"called_stop": True, "success": 0.0, "path_length_m": 3.0, "geodesic_distance": 2.0},
+        {"called_stop": False, "success": 0.0, "path_length_m": 9.0, "geodesic_distance": 2.0},
+        {"called_stop": True, "success": 1.0, "path_length_m": 4.0, "geodesic_distance": 2.0},
+    ]
+    assert failure_counts(records) == {"wrong_stops": 1, "timeouts": 1, "path_over_geodesic": 2.0}

@@ -253,6 +253,22 @@ def run_evaluation(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
     return write_summary(config, split, done, time.perf_counter() - start)
 
 
+def failure_counts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """How episodes ended: STOP at the wrong place, time-outs, and path length over geodesic.
+
+    ``path_over_geodesic`` is the mean of ``path_length_m / geodesic_distance`` over successful
+    episodes (1 = the shortest path; what SPL penalises), None when none succeeded.
+    """
+    wrong = sum(1 for r in records if r["called_stop"] and not r["success"])
+    timeouts = sum(1 for r in records if not r["called_stop"])
+    ratios = [r["path_length_m"] / r["geodesic_distance"] for r in records if r["success"]]
+    return {
+        "wrong_stops": wrong,
+        "timeouts": timeouts,
+        "path_over_geodesic": sum(ratios) / len(ratios) if ratios else None,
+    }
+
+
 def write_summary(
     config: EvalConfig, split: str, records: list[dict[str, Any]], seconds: float
 ) -> dict[str, Any]:
@@ -263,6 +279,7 @@ def write_summary(
     summary["split"] = split
     summary["seg"] = config.seg if config.method != "random-walk" else "-"  # it sees no pixels
     summary["per_category"] = summarize_by(records, "object_category")
+    summary.update(failure_counts(records))
     summary["seconds_this_run"] = round(seconds, 1)
     summary["config"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()}
     write_json_atomic(config.out_dir / SUMMARY_FILE, summary)
