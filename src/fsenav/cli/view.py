@@ -73,18 +73,12 @@ def _write_map(scene: Scene, grid: NavGrid, episode: ObjectNavEpisode | None, ou
 
     overlay = None
     if episode is not None:
-        vps = episode.view_point_positions()
-        overlay = EpisodeOverlay(
-            start_xyz=episode.start_position,
-            start_heading_rad=episode.start_heading_rad,
-            goal_instance_ids=tuple(g.object_id for g in episode.goals),
-            view_points_xz=vps[:, [0, 2]],
-            label=(
-                f"episode {episode.episode_id}: find {episode.object_category}, "
-                f"geodesic {episode.info.geodesic_distance:.1f} m"
-            ),
+        label = (
+            f"episode {episode.episode_id}: find {episode.object_category}, "
+            f"geodesic {episode.info.geodesic_distance:.1f} m"
         )
-    nav = NavigableOverlay(grid.navigable, (grid.origin_x_m, grid.origin_z_m), grid.cell_m)
+        overlay = EpisodeOverlay.of(episode, label)
+    nav = NavigableOverlay.of(grid)
     path = out / "house_map.png"
     draw_house_map(scene, path, episode=overlay, navigable=nav)
     return path

@@ -50,16 +50,8 @@ class AgentDemoConfig:
 
 
 def _house_map(env: ObjectNavEnv, path_xyz: list[np.ndarray], out: Path, label: str) -> Path:
-    ep, grid = env.episode, env.navgrid
-    overlay = EpisodeOverlay(
-        start_xyz=ep.start_position,
-        start_heading_rad=ep.start_heading_rad,
-        goal_instance_ids=tuple(g.object_id for g in ep.goals),
-        view_points_xz=ep.view_point_positions()[:, [0, 2]],
-        path_xz=np.asarray(path_xyz)[:, [0, 2]],
-        label=label,
-    )
-    nav = NavigableOverlay(grid.navigable, (grid.origin_x_m, grid.origin_z_m), grid.cell_m)
+    overlay = EpisodeOverlay.of(env.episode, label, np.asarray(path_xyz))
+    nav = NavigableOverlay.of(env.navgrid)
     path = out / "house_map.png"
     draw_house_map(env.scene, path, episode=overlay, navigable=nav)
     return path

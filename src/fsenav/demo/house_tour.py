@@ -110,7 +110,7 @@ def record_tour(out_dir: Path, config: TourConfig = TourConfig()) -> dict[str, A
         path_xz=path_xz,
         label=f"tour through {len(visited)} rooms, {len(frames)} steps",
     )
-    nav = NavigableOverlay(grid.navigable, (grid.origin_x_m, grid.origin_z_m), grid.cell_m)
+    nav = NavigableOverlay.of(grid)
     draw_house_map(scene, out_dir / "tour_map.png", episode=overlay, navigable=nav)
     small = [f[::2, ::2] for f in frames]
     write_mp4(out_dir / "tour.mp4", small, fps=10)

@@ -18,6 +18,8 @@ from numpy.typing import NDArray
 
 from fsenav.core.geometry import forward_xz
 from fsenav.io.atomic import atomic_path
+from fsenav.sim.episodes import ObjectNavEpisode
+from fsenav.sim.navigability import NavGrid
 from fsenav.sim.scene import Scene
 from fsenav.viz.palette import CATEGORY_COLORS, DEFAULT_ROOM_COLOR, ROOM_COLORS
 
@@ -42,6 +44,23 @@ class EpisodeOverlay:
     path_xz: NDArray[np.floating] | None = None
     label: str = ""
 
+    @classmethod
+    def of(
+        cls,
+        episode: ObjectNavEpisode,
+        label: str,
+        path_xyz: NDArray[np.floating] | None = None,
+    ) -> EpisodeOverlay:
+        """An ObjectNav episode's start, goals and view points (and a walked path, if given)."""
+        return cls(
+            start_xyz=episode.start_position,
+            start_heading_rad=episode.start_heading_rad,
+            goal_instance_ids=tuple(g.object_id for g in episode.goals),
+            view_points_xz=episode.view_point_positions()[:, [0, 2]],
+            path_xz=None if path_xyz is None else np.asarray(path_xyz)[:, [0, 2]],
+            label=label,
+        )
+
 
 @dataclass(frozen=True)
 class NavigableOverlay:
@@ -50,6 +69,11 @@ class NavigableOverlay:
     mask: NDArray[np.bool_]
     origin_xz: tuple[float, float]
     cell_m: float
+
+    @classmethod
+    def of(cls, grid: NavGrid) -> NavigableOverlay:
+        """The navigable cells of a scene's :class:`~fsenav.sim.navigability.NavGrid`."""
+        return cls(grid.navigable, (grid.origin_x_m, grid.origin_z_m), grid.cell_m)
 
 
 def _rgb(color: tuple[int, int, int]) -> tuple[float, float, float]:
