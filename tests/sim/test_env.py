@@ -14,8 +14,9 @@ from gymnasium.utils.env_checker import check_env
 from fsenav.core.geometry import heading_to_quaternion
 from fsenav.sim.env import EnvConfig, ObjectNavEnv, benchmark_env_steps
 from fsenav.sim.episode_generation import generate_scene_episodes
-from fsenav.sim.kinematics import Action, ActuationNoiseConfig, AgentState, step_agent
+from fsenav.sim.kinematics import Action, ActuationNoiseConfig
 from fsenav.sim.noise import DepthNoiseConfig
+from fsenav.sim.oracle import oracle_action
 from fsenav.sim.scene import Scene
 from fsenav.sim.toy_scenes import walled_room
 
@@ -41,21 +42,14 @@ def env() -> Iterator[ObjectNavEnv]:
 
 
 def _oracle_action(env: ObjectNavEnv, info: dict) -> Action:
-    """Greedy on the goal distance field over the 12 reachable headings; STOP when there."""
-    if info["distance_to_goal"] < env.config.success_distance_m:
-        return Action.STOP
-    state, field = env.agent_state, env.goal_distance_field
-    turn = env.config.kinematics.turn_angle_rad
-    best, best_k = math.inf, 0
-    for k in range(12):
-        probe = AgentState(state.position, state.heading_rad + k * turn)
-        nxt = step_agent(probe, Action.MOVE_FORWARD, env.navgrid).state.position
-        value = field.at(nxt[0], nxt[2])
-        if value < best - 1e-9:
-            best, best_k = value, k
-    if best_k == 0:
-        return Action.MOVE_FORWARD
-    return Action.TURN_LEFT if best_k <= 6 else Action.TURN_RIGHT
+    """The simulator's shortest-path follower on the episode's goal field."""
+    return oracle_action(
+        env.agent_state,
+        env.goal_distance_field,
+        env.navgrid,
+        env.config.kinematics,
+        env.config.success_distance_m,
+    )
 
 
 def test_check_env_passes() -> None:
