@@ -68,17 +68,19 @@ def _walk(
     frames: list[NDArray[np.uint8]] = []
     path = [state.position.copy()]
     visited = [waypoints[0][0]]
-    remaining = waypoints[1:]
+    # One distance field per room centre, computed once; each leg goes to the nearest left.
+    remaining = [
+        (room, grid.distance_field_to_points(p[None, [0, 2]])) for room, p in waypoints[1:]
+    ]
     bar = tqdm(total=config.max_steps, desc="tour", unit="step")
     while remaining and len(frames) < config.max_steps:
-        fields = [grid.distance_field_to_points(p[None, [0, 2]]) for _, p in remaining]
-        dists = [f.at(state.position[0], state.position[2]) for f in fields]
+        dists = [f.at(state.position[0], state.position[2]) for _, f in remaining]
         k = int(np.argmin(dists))
-        room_type, _ = remaining.pop(k)
+        room_type, field = remaining.pop(k)
         if not math.isfinite(dists[k]):
             continue
         while len(frames) < config.max_steps:
-            action = oracle_action(state, fields[k], grid, stop_distance_m=config.room_reach_m)
+            action = oracle_action(state, field, grid, stop_distance_m=config.room_reach_m)
             if action == Action.STOP:
                 visited.append(room_type)
                 break
