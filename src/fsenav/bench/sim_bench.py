@@ -1,5 +1,8 @@
 """Simulator speed: house generation, rendering at two sizes, env steps at 640x480.
 
+``stress_*`` figures render the dense synthetic scene of the renderer's own benchmark
+(~26k triangles), a harder case than the generated houses (3k-9k triangles).
+
 Every figure is a median over repeated timings (machines here are noisy), measured on
 generated houses of the ``val`` split's seed range.
 """
@@ -81,5 +84,14 @@ def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, An
         result[f"render_fps_{width}x{height}"] = r["fps_median"]
         result[f"render_ms_{width}x{height}"] = r["ms_per_frame_median"]
         result["gl_renderer"] = r["gl_renderer"]
+    from fsenav.sim.renderer import synthetic_benchmark_scene
+
+    stress = synthetic_benchmark_scene()
+    result["stress_triangles"] = stress.mesh.num_triangles
+    for width, height in ((640, 480), (160, 120)):
+        r = benchmark_render(
+            stress, RendererConfig(width_px=width, height_px=height), config.frames
+        )
+        result[f"stress_render_fps_{width}x{height}"] = r["fps_median"]
     result.update(_env_step_rate(config))
     return result
