@@ -292,6 +292,7 @@ class NavAgent:
         """
         self._goal = goal
         self._goal_age = 0
+        self._plan = None  # the last plan's "reached" was about the old goal
 
     def _require_observed(self) -> Pose2D:
         if self._pose_now is None:

@@ -79,25 +79,56 @@ def test_wall_two_metres_ahead_is_forty_cells_ahead() -> None:
     assert not explored[:, 281:].any()  # behind the wall
 
 
-def test_object_category_lands_in_its_cells() -> None:
-    """Chair pixels on the wall 0.1-0.3 m left of the axis fill chair cells in column +40,
-    rows +2..+6, and no other category channel."""
-    mapper = SemanticMapper()
-    pose = Pose2D(0.0, 0.0, 0.0)
-    depth = room_depth(CAM, pose, (-FAR, 2.0, -FAR, FAR), 0.88, 5.0)
+def _chair_on_wall(score: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Depth of a wall 2 m ahead and scores marking a chair on it 0.1-0.3 m left of the axis."""
+    depth = room_depth(CAM, Pose2D(0.0, 0.0, 0.0), (-FAR, 2.0, -FAR, FAR), 0.88, 5.0)
     u_slope, v_slope = pixel_rays(CAM)
     left = -u_slope[None, :] * depth
     height = 0.88 - v_slope[:, None] * depth
     chair = np.isclose(depth, 2.0) & (left >= 0.1) & (left < 0.3) & (height > 0.3) & (height < 1.2)
     scores = NO_SCORES.copy()
-    scores[category_id("chair") - 1] = chair
-    mapper.update(depth, scores, pose, CAM)
+    scores[category_id("chair") - 1] = chair * score
+    return depth, scores
+
+
+def test_object_category_lands_in_its_cells() -> None:
+    """Chair pixels on the wall 0.1-0.3 m left of the axis fill chair cells in column +40,
+    rows +2..+6, and no other category channel."""
+    mapper = SemanticMapper(MapperConfig(category_min_frames=1))
+    depth, scores = _chair_on_wall()
+    mapper.update(depth, scores, Pose2D(0.0, 0.0, 0.0), CAM)
     cat_map = mapper.local_map[map_channel(category_id("chair"))] > 0
     rows, cols = np.nonzero(cat_map)
     assert set(cols.tolist()) == {280}
     assert {243, 244, 245} <= set(rows.tolist()) <= set(range(242, 247))
     others = [map_channel(k) for k in range(1, NUM_CATEGORIES + 1) if k != category_id("chair")]
     assert not mapper.local_map[others].any()
+
+
+def test_category_needs_evidence_from_enough_frames_and_enough_confidence() -> None:
+    """With ``category_min_frames=3`` the chair cells appear on the third frame that sees them,
+    not before; scores under ``category_score_threshold`` never count."""
+    pose = Pose2D(0.0, 0.0, 0.0)
+    channel = map_channel(category_id("chair"))
+    depth, scores = _chair_on_wall()
+    mapper = SemanticMapper(MapperConfig(category_min_frames=3))
+    counts = []
+    for _ in range(4):
+        mapper.update(depth, scores, pose, CAM)
+        counts.append(int((mapper.local_map[channel] > 0).sum()))
+    reference = SemanticMapper(MapperConfig(category_min_frames=1))
+    reference.update(depth, scores, pose, CAM)
+    assert counts[:2] == [0, 0] and counts[2] == counts[3] > 0
+    assert counts[2] == int((reference.local_map[channel] > 0).sum())
+    mapper.reset()  # evidence is per episode
+    mapper.update(depth, scores, pose, CAM)
+    assert not mapper.local_map[channel].any()
+    depth, weak = _chair_on_wall(score=0.7)
+    strict = SemanticMapper(MapperConfig(category_min_frames=1))  # default threshold 0.8
+    strict.update(depth, weak, pose, CAM)
+    assert not strict.local_map[channel].any()
+    with pytest.raises(MapperConfigError, match="category_min_frames"):
+        MapperConfig(category_min_frames=0)
 
 
 def test_turning_left_ninety_degrees_puts_the_wall_to_the_left() -> None:

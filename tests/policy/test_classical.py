@@ -78,6 +78,20 @@ def test_random_sample_stays_on_explored_free_cells() -> None:
         assert explored[i, j] and not obstacle[max(i - 2, 0) : i + 3, max(j - 2, 0) : j + 3].any()
 
 
+def test_random_sample_on_the_map_reaches_unexplored_cells_but_not_obstacles() -> None:
+    """``region="map"`` (the baseline) also draws unexplored cells, never near obstacles; an
+    unknown region name is refused."""
+    explored, obstacle = _corridor()
+    ctx = _context(explored, obstacle)
+    selector = RandomSampleSelector(clearance_cells=2, region="map")
+    cells = [selector.select(ctx).cells_global_ij[0] - [100, 200] for _ in range(50)]
+    assert any(not explored[i, j] for i, j in cells)
+    for i, j in cells:
+        assert not obstacle[max(i - 2, 0) : i + 3, max(j - 2, 0) : j + 3].any()
+    with pytest.raises(ValueError, match="region"):
+        RandomSampleSelector(region="anywhere")
+
+
 def test_no_frontier_raises_no_goal() -> None:
     """With nothing explored there is no frontier and nothing to sample: a typed error."""
     ctx = _context(np.zeros((N, N), bool), np.zeros((N, N), bool))

@@ -119,3 +119,29 @@ def test_evaluation_splits_are_refused() -> None:
     for split in ("val", "test"):
         with pytest.raises(TrainSplitError, match=split):
             load_training_episodes(EpisodeSourceConfig(split=split))
+
+
+def test_the_policy_goal_is_followed_after_a_reached_goal(fse_env: GlobalPolicyEnv) -> None:
+    """Every global step follows the frontier the action chose, also the step right after the
+    previous goal was reached (a stale "reached" plan must not swap it for a random goal)."""
+    fse_env.reset(seed=7)
+    reached = followed_after_reached = 0
+    for _ in range(30):
+        mask = fse_env.action_masks()
+        agent = fse_env.agent
+        if agent.target_on_map() or not mask[1:].any():
+            _, _, term, trunc, _ = fse_env.step(0)
+        else:
+            action = int(np.flatnonzero(mask)[-1])
+            expected = decode_action(action, agent.global_step_context(), fse_env.io)
+            was_reached = agent.snapshot.plan is not None and agent.snapshot.plan.reached_goal
+            _, _, term, trunc, _ = fse_env.step(action)
+            goal = fse_env.agent.snapshot.goal
+            assert goal is not None and expected is not None
+            if goal.kind != "object":
+                np.testing.assert_array_equal(goal.cells_global_ij, expected.cells_global_ij)
+                followed_after_reached += was_reached
+        reached += fse_env.agent.snapshot.plan is not None and fse_env.agent.snapshot.plan.reached_goal
+        if term or trunc:
+            fse_env.reset()
+    assert reached > 0 and followed_after_reached > 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from functools import partial
 from pathlib import Path
 from typing import Protocol
 
@@ -32,7 +33,7 @@ class UnknownMethodError(FsenavError):
 
 SELECTORS: dict[str, Callable[[], GoalSelector]] = {
     "frontier": NearestFrontierSelector,
-    "random-sample": RandomSampleSelector,
+    "random-sample": partial(RandomSampleSelector, region="map"),
     "fse-no-policy": BestCostUtilitySelector,
 }
 """Map-based methods: the goal selector each one plugs into :class:`NavAgent`."""

@@ -94,8 +94,15 @@ class MapperConfig:
     """Points of any height a cell needs, in one frame, to become explored."""
     category_min_points: int = 5
     """Points of one category a cell needs, in one frame, to get that category."""
-    category_score_threshold: float = 0.5
-    """A pixel counts for category ``c`` when its score for ``c`` is at least this."""
+    category_score_threshold: float = 0.8
+    """A pixel counts for category ``c`` when its score for ``c`` is at least this. The
+    learned segmenter's false positives mostly score 0.5-0.6, its true objects 0.85-0.97
+    (tune split); ground truth scores 1."""
+    category_min_frames: int = 3
+    """Frames in which a cell must get a category (``category_min_points`` points each) before
+    the map shows it. The reference code uses 1 (and a 0.5 score threshold); on the tune split
+    the learned segmenter then sends the frontier agent to a wrong STOP in 16 of 20 episodes
+    (SR 0.20), with 0.8 and 3 frames in 1 (SR 0.80)."""
     num_categories: int = NUM_CATEGORIES
     """Category channels ``C``; ``category_scores`` must have ``C`` channels."""
     fill_view_wedge: bool = True
@@ -119,6 +126,7 @@ class MapperConfig:
             (self.obstacle_min_height_m < self.obstacle_max_height_m, "empty obstacle band"),
             (min(self.obstacle_min_points, self.explored_min_points) >= 1, "min points < 1"),
             (self.category_min_points >= 1, "category_min_points must be >= 1"),
+            (1 <= self.category_min_frames <= 255, "category_min_frames not in 1..255"),
             (0.0 < self.category_score_threshold <= 1.0, "category_score_threshold not in (0, 1]"),
             (self.num_categories >= 0, "num_categories must be >= 0"),
             (self.agent_mark_radius_cells >= 0, "agent_mark_radius_cells must be >= 0"),
@@ -200,6 +208,12 @@ class SemanticMapper:
         half = (g // 2 + 0.5) * self._config.cell_m
         self._global_grid = GridSpec(g, self._config.cell_m, -half, -half)
         self._map = np.zeros((self._config.num_channels, g, g), dtype=np.float32)
+        # Frames each cell got each category in; only kept when more than one is needed.
+        self._evidence = (
+            np.zeros((self._config.num_categories, g, g), dtype=np.uint8)
+            if self._config.category_min_frames > 1
+            else None
+        )
         self._offset_ij = (0, 0)
         self._pose = Pose2D(0.0, 0.0, 0.0)
         self._last_pose: Pose2D | None = None
@@ -276,6 +290,8 @@ class SemanticMapper:
     def reset(self) -> None:
         """Start an episode: all zeros, agent at the map-frame origin, window centred on it."""
         self._map.fill(0.0)
+        if self._evidence is not None:
+            self._evidence.fill(0)
         self._pose = Pose2D(0.0, 0.0, 0.0)
         self._last_pose = None
         self._location_box = None
@@ -345,7 +361,12 @@ class SemanticMapper:
         np.maximum(region[EXPLORED_CHANNEL], frame.explored, out=region[EXPLORED_CHANNEL])
         for c in frame.present_categories:
             ch = FIRST_CATEGORY_CHANNEL + c
-            np.maximum(region[ch], frame.categories[c], out=region[ch])
+            seen = frame.categories[c]
+            if self._evidence is not None:
+                frames = self._evidence[c, rows, cols]
+                frames += seen & (frames < 255)
+                seen = frames >= self._config.category_min_frames
+            np.maximum(region[ch], seen, out=region[ch])
 
     def _move_agent(self, pose: Pose2D) -> None:
         start = self._last_pose if self._last_pose is not None else pose

@@ -2,8 +2,10 @@
 
 * :class:`NearestFrontierSelector` (``frontier``): classical frontier exploration after
   Yamauchi (1997): the reachable frontier with the lowest geodesic cost.
-* :class:`RandomSampleSelector` (``random-sample``): a uniform goal on the explored free map at
-  every global step ("random sample on map").
+* :class:`RandomSampleSelector` (``random-sample``): a uniform goal on the local map at every
+  global step ("random sample on map": anywhere off known obstacles, unexplored space included,
+  which is what lets it "explore roughly and quickly", paper V.B); restricted to the explored
+  free map it is also the agent's fallback once no frontier is left.
 * :class:`BestCostUtilitySelector` (``fse-no-policy``): FSE's frontier map without a learned
   policy, the frontier of highest cost-utility ``S = U - lambda * C``.
 
@@ -49,22 +51,28 @@ class BestCostUtilitySelector:
 
 
 class RandomSampleSelector:
-    """A cell drawn uniformly from the explored, obstacle-free part of the local map.
+    """A cell drawn uniformly from the local map, off obstacles.
 
-    Cells within ``clearance_cells`` of an obstacle are excluded so the goal is one the agent
-    can stand on.
+    Cells within ``clearance_cells`` of a known obstacle are excluded so the goal is one the
+    agent can stand on. ``region="explored"`` (the default) draws only explored cells, which
+    never leads the agent into new space: a safe fallback; ``region="map"`` draws from the
+    whole local window (the ``random-sample`` baseline), where unknown cells count as free,
+    as they do for the planner.
     """
 
-    def __init__(self, clearance_cells: int = 4) -> None:
+    def __init__(self, clearance_cells: int = 4, region: str = "explored") -> None:
+        if region not in ("explored", "map"):
+            raise ValueError(f"region must be 'explored' or 'map', got {region!r}")
         self._kernel = np.ones((2 * clearance_cells + 1, 2 * clearance_cells + 1), np.uint8)
+        self.region = region
 
     def reset(self) -> None:
         return None
 
     def select(self, context: GlobalStepContext) -> LongTermGoal:
         blocked = cv2.dilate(context.obstacle.astype(np.uint8), self._kernel).astype(bool)
-        free = np.argwhere(context.explored & ~blocked)
+        free = np.argwhere(~blocked & (context.explored if self.region == "explored" else True))
         if len(free) == 0:
-            raise NoGoalAvailableError("nothing explored and free to sample a goal from")
+            raise NoGoalAvailableError(f"no {self.region} cell free to sample a goal from")
         cell = free[context.rng.integers(len(free))][None, :]
         return LongTermGoal(context.to_global(cell), "sample")

@@ -1,9 +1,10 @@
-"""Learning curves of a training folder as one PNG (no plotting library needed).
+"""Learning curves of one or more training folders as one PNG (matplotlib, headless).
 
 Reads ``OUT/monitor/run*.monitor.csv`` (one row per finished episode: return ``r``, global steps
 ``l``, ``success``, ``spl``, ``episode_frames``) and ``OUT/logs/run*/progress.csv`` (one row per
 update: ``charts/frames``, ``train/value_loss``, ...). Episode panels are plotted against the
-cumulative frames of the finished episodes, with a moving average.
+cumulative frames of the finished episodes: the raw episodes as faint dots, a trailing moving
+average as the line. Several folders (FSE beside SemExp) share the axes, one colour each.
 """
 
 from __future__ import annotations
@@ -14,9 +15,21 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
-from PIL import Image, ImageDraw
 
-PANEL_W, PANEL_H, MARGIN = 520, 260, 48
+from fsenav.io.atomic import atomic_path
+
+EPISODE_PANELS: tuple[tuple[str, str], ...] = (
+    ("r", "episode return"),
+    ("success", "success rate"),
+    ("spl", "SPL"),
+)
+"""Monitor columns drawn as moving averages, with their panel titles."""
+
+SCALAR_PANELS: tuple[tuple[str, str], ...] = (
+    ("train/value_loss", "value loss"),
+    ("train/entropy_loss", "entropy loss"),
+)
+"""Logged per-update scalars drawn as they are, with their panel titles."""
 
 
 def read_monitor(out_dir: Path | str) -> dict[str, NDArray[np.float64]]:
@@ -26,7 +39,8 @@ def read_monitor(out_dir: Path | str) -> dict[str, NDArray[np.float64]]:
         with open(path, encoding="utf-8") as f:
             lines = [line for line in f if not line.startswith("#")]
         rows += list(csv.DictReader(lines))
-    cols = {k: np.array([float(r[k]) for r in rows]) for k in ("r", "success", "episode_frames")}
+    keys = ("r", "success", "spl", "episode_frames")
+    cols = {k: np.array([float(r[k]) for r in rows if r.get(k) not in (None, "")]) for k in keys}
     cols["frames"] = np.cumsum(cols["episode_frames"])
     return cols
 
@@ -53,45 +67,58 @@ def moving_average(values: NDArray[np.float64], window: int) -> NDArray[np.float
     return (csum[idx] - csum[lo]) / (idx - lo)
 
 
-def _panel(title: str, x: NDArray[np.float64], y: NDArray[np.float64]) -> Image.Image:
-    img = Image.new("RGB", (PANEL_W, PANEL_H), "white")
-    draw = ImageDraw.Draw(img)
-    draw.text((MARGIN, 8), title, fill="black")
-    x0, y0, x1, y1 = MARGIN, 28, PANEL_W - 12, PANEL_H - 28
-    draw.rectangle((x0, y0, x1, y1), outline="gray")
-    if len(x) == 0:
-        draw.text((x0 + 10, y0 + 10), "no data yet", fill="gray")
-        return img
-    lo, hi = float(np.min(y)), float(np.max(y))
-    hi = hi if hi > lo else lo + 1.0
-    xmax = float(np.max(x)) if np.max(x) > 0 else 1.0
-    px = x0 + (x / xmax) * (x1 - x0)
-    py = y1 - (y - lo) / (hi - lo) * (y1 - y0)
-    draw.line(list(zip(px.tolist(), py.tolist(), strict=True)), fill=(30, 90, 200), width=2)
-    draw.text((4, y0), f"{hi:.3g}", fill="black")
-    draw.text((4, y1 - 10), f"{lo:.3g}", fill="black")
-    draw.text((x1 - 90, y1 + 6), f"{xmax:.3g} frames", fill="black")
-    return img
-
-
 def plot_learning_curves(
-    out_dir: Path | str, window: int = 20, scalars: Sequence[str] = ("train/value_loss",)
+    out_dirs: Path | str | Sequence[Path | str],
+    target: Path | str | None = None,
+    window: int = 50,
+    labels: Sequence[str] | None = None,
 ) -> Path:
-    """Write ``OUT/curves.png``: episode return and success (moving averages), and losses."""
-    out = Path(out_dir)
-    ep = read_monitor(out)
-    panels = [
-        _panel(f"episode return (mean of {window})", ep["frames"], moving_average(ep["r"], window)),
-        _panel(
-            f"success rate (mean of {window})",
-            ep["frames"],
-            moving_average(ep["success"], window),
-        ),
-    ]
-    panels += [_panel(key, *read_progress(out, key)) for key in scalars]
-    sheet = Image.new("RGB", (PANEL_W, PANEL_H * len(panels)), "white")
-    for k, panel in enumerate(panels):
-        sheet.paste(panel, (0, k * PANEL_H))
-    target = out / "curves.png"
-    sheet.save(target)
-    return target
+    """Write the learning curves of one or more runs; returns the PNG's path.
+
+    Args:
+        out_dirs: one training folder, or several drawn on shared axes.
+        target: the PNG (default: ``OUT/curves.png`` of the first folder).
+        window: episodes in the moving average.
+        labels: legend names (default: the folder names).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dirs = [Path(out_dirs)] if isinstance(out_dirs, str | Path) else [Path(d) for d in out_dirs]
+    names = list(labels) if labels is not None else [d.name for d in dirs]
+    dest = Path(target) if target is not None else dirs[0] / "curves.png"
+    n_panels = len(EPISODE_PANELS) + len(SCALAR_PANELS)
+    fig, axes = plt.subplots(
+        (n_panels + 1) // 2, 2, figsize=(11, 3.0 * ((n_panels + 1) // 2)), squeeze=False
+    )
+    flat = axes.ravel()
+    for k, (run_dir, name) in enumerate(zip(dirs, names, strict=True)):
+        colour = f"C{k}"
+        ep = read_monitor(run_dir)
+        for ax, (key, title) in zip(flat, EPISODE_PANELS, strict=False):
+            if len(ep[key]) == len(ep["frames"]) and len(ep[key]):
+                ax.scatter(ep["frames"], ep[key], s=3, alpha=0.15, color=colour, linewidths=0)
+                ax.plot(ep["frames"], moving_average(ep[key], window), color=colour, label=name)
+            ax.set_title(f"{title} (moving mean of {window} episodes)", fontsize=9)
+        for ax, (key, title) in zip(flat[len(EPISODE_PANELS) :], SCALAR_PANELS, strict=False):
+            xs, ys = read_progress(run_dir, key)
+            if len(xs):
+                ax.plot(xs, ys, color=colour, label=name, linewidth=1)
+            ax.set_title(f"{title} (per update)", fontsize=9)
+    for ax in flat[:n_panels]:
+        ax.set_xlabel("frames (low-level steps)", fontsize=8)
+        ax.tick_params(labelsize=8)
+        ax.grid(alpha=0.3)
+        if ax.has_data():
+            ax.legend(fontsize=8, loc="best")
+        else:
+            ax.text(0.5, 0.5, "no data yet", ha="center", va="center", transform=ax.transAxes)
+    for ax in flat[n_panels:]:
+        ax.axis("off")
+    fig.tight_layout()
+    with atomic_path(dest, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
+    plt.close(fig)
+    return dest
