@@ -141,7 +141,8 @@ def test_the_policy_goal_is_followed_after_a_reached_goal(fse_env: GlobalPolicyE
             if goal.kind != "object":
                 np.testing.assert_array_equal(goal.cells_global_ij, expected.cells_global_ij)
                 followed_after_reached += was_reached
-        reached += fse_env.agent.snapshot.plan is not None and fse_env.agent.snapshot.plan.reached_goal
+        plan = fse_env.agent.snapshot.plan
+        reached += plan is not None and plan.reached_goal
         if term or trunc:
             fse_env.reset()
     assert reached > 0 and followed_after_reached > 0

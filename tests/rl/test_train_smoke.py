@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
+from PIL import Image
 
 from fsenav.agent import NavAgent
+from fsenav.core.errors import FsenavError
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
 from fsenav.rl.checkpoint import PolicyCheckpointError, load_policy
@@ -81,8 +84,9 @@ def test_exported_policy_drives_a_learned_selector(run_dir: Path) -> None:
     env.close()
 
 
-def test_cli_plot(run_dir: Path) -> None:
-    """`fsenav train --plot DIR` rewrites DIR/curves.png."""
+def test_cli_plot(run_dir: Path, tmp_path: Path) -> None:
+    """`fsenav train --plot DIR` rewrites DIR/curves.png; two runs go onto one sheet at
+    --plot-out; a folder that is no training run is a one-line error naming it."""
     import argparse
 
     from fsenav.cli import train as cli_train
@@ -92,6 +96,16 @@ def test_cli_plot(run_dir: Path) -> None:
     (run_dir / "curves.png").unlink()
     args = parser.parse_args(["train", "--plot", str(run_dir)])
     assert args.func(args) == 0 and (run_dir / "curves.png").is_file()
+    sheet = tmp_path / "both.png"
+    two = [str(run_dir), str(run_dir)]
+    args = parser.parse_args(["train", "--plot", *two, "--plot-out", str(sheet)])
+    assert args.func(args) == 0
+    with Image.open(sheet) as img:
+        pixels = np.asarray(img.convert("RGB")).reshape(-1, 3)
+    assert img.size[0] > 800 and len(np.unique(pixels, axis=0)) > 50
+    args = parser.parse_args(["train", "--plot", str(tmp_path)])
+    with pytest.raises(FsenavError, match="not a training folder"):
+        args.func(args)
 
 
 def test_wrong_method_missing_file_and_foreign_files_raise_one_line(

@@ -36,7 +36,14 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--plot", type=Path, metavar="DIR", help="only write DIR/curves.png")
+    parser.add_argument(
+        "--plot",
+        type=Path,
+        nargs="+",
+        metavar="DIR",
+        help="only plot: DIR/curves.png, or several runs on shared axes into --plot-out",
+    )
+    parser.add_argument("--plot-out", type=Path, metavar="PNG", help="where --plot writes")
     parser.set_defaults(func=_train)
 
 
@@ -44,7 +51,10 @@ def _train(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from fsenav.rl.curves import plot_learning_curves
 
-        print(plot_learning_curves(args.plot))
+        for run_dir in args.plot:
+            if not (run_dir / "monitor").is_dir():
+                raise FsenavError(f"{run_dir}: not a training folder (no monitor/ inside)")
+        print(plot_learning_curves(args.plot, args.plot_out))
         return 0
     if args.method is None or args.out is None:
         raise FsenavError("fsenav train needs --method and --out (or --plot DIR)")
