@@ -16,7 +16,7 @@ from fsenav.rl.global_env import (
     TrainSplitError,
     load_training_episodes,
 )
-from fsenav.rl.policy_io import action_mask, decode_action
+from fsenav.rl.policy_io import action_mask, decode_action, max_pool
 
 
 def test_check_env_passes(debug_config: GlobalEnvConfig) -> None:
@@ -146,3 +146,15 @@ def test_the_policy_goal_is_followed_after_a_reached_goal(fse_env: GlobalPolicyE
         if term or trunc:
             fse_env.reset()
     assert reached > 0 and followed_after_reached > 0
+
+
+def test_max_pool_keeps_every_blocks_maximum() -> None:
+    """Pooling by 4 equals the maximum over each 4 x 4 block, channel by channel; pool 1 is
+    the identity."""
+    rng = np.random.default_rng(0)
+    maps = rng.random((3, 16, 24)).astype(np.float32)
+    pooled = max_pool(maps, 4)
+    assert pooled.shape == (3, 4, 6) and pooled.dtype == np.float32
+    for c, i, j in [(0, 0, 0), (1, 3, 5), (2, 2, 1)]:
+        assert pooled[c, i, j] == maps[c, 4 * i : 4 * i + 4, 4 * j : 4 * j + 4].max()
+    assert max_pool(maps, 1) is maps

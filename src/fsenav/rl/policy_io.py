@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from typing import Any, Final, Literal
 
 import numpy as np
+import torch
 from gymnasium import spaces
 from numpy.typing import NDArray
 
@@ -169,9 +170,10 @@ def max_pool(maps: NDArray[np.float32], pool: int) -> NDArray[np.float32]:
     """(C, H, W) -> (C, H / pool, W / pool) by the maximum over each ``pool x pool`` block."""
     if pool == 1:
         return maps
-    c, h, w = maps.shape
-    blocks = maps.reshape(c, h // pool, pool, w // pool, pool)
-    return np.ascontiguousarray(blocks.max(axis=(2, 4)))
+    # torch's pooling kernel is ~6x faster than numpy's strided reduction on a 20x480x480 map,
+    # which made pooling 40% of a training step.
+    pooled = torch.nn.functional.max_pool2d(torch.from_numpy(np.ascontiguousarray(maps)), pool)
+    return pooled.numpy()
 
 
 def map_channels(context: GlobalStepContext, config: PolicyIOConfig) -> NDArray[np.float32]:
