@@ -77,6 +77,18 @@ def test_comparison_table_sits_beside_the_paper() -> None:
     assert "0.417 / 0.214" in row and "0.237 / 0.123" in row
 
 
+def test_fse_with_ground_truth_sits_beside_the_papers_ground_truth_row() -> None:
+    """FSE with the learned segmenter gets Table I's figures; with ground truth, Table II's
+    "with GT segmentation" row (HM3D 0.640 / 0.329), not the learned pipeline's."""
+    from fsenav.eval.report import comparison_table
+
+    s = summarize([_rec(1, 0.5, 0.0)])
+    learned, gt = {**s, "method": "fse", "seg": "learned"}, {**s, "method": "fse", "seg": "gt"}
+    rows = comparison_table([learned, gt]).splitlines()[2:]
+    assert "0.538 / 0.246" in rows[0] and "0.715 / 0.360" in rows[0]
+    assert "0.640 / 0.329" in rows[1] and "0.538" not in rows[1]
+
+
 def test_failure_counts_by_hand() -> None:
     """One wrong STOP, one time-out, one success walking twice the geodesic."""
     from fsenav.eval.runner import failure_counts

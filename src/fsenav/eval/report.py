@@ -152,8 +152,16 @@ PAPER_TABLE_I: dict[str, dict[str, float]] = {
     "fse": {"gibson_sr": 0.715, "gibson_spl": 0.360, "hm3d_sr": 0.538, "hm3d_spl": 0.246},
     "fse-no-policy": {"hm3d_sr": 0.465, "hm3d_spl": 0.217},
     "fse-no-frontier-map": {"hm3d_sr": 0.470, "hm3d_spl": 0.218},
+    "fse@gt": {"hm3d_sr": 0.640, "hm3d_spl": 0.329},
 }
-"""The paper's Table I (Gibson, HM3D) and Table II (HM3D ablations), by fsenav method name."""
+"""The paper's Table I (Gibson, HM3D) and Table II (HM3D ablations), by fsenav method name;
+``method@seg`` keys hold a row the paper reports for one segmenter only (FSE with ground
+truth)."""
+
+
+def paper_figures(method: str, seg: str = "") -> dict[str, float]:
+    """The paper's figures for a run of ``method`` with segmenter ``seg`` (empty if none)."""
+    return PAPER_TABLE_I.get(f"{method}@{seg}") or PAPER_TABLE_I.get(method, {})
 
 
 def comparison_table(summaries: Sequence[Mapping[str, Any]]) -> str:
@@ -176,7 +184,7 @@ def comparison_table(summaries: Sequence[Mapping[str, Any]]) -> str:
     ]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for s in summaries:
-        paper = PAPER_TABLE_I.get(str(s["method"]), {})
+        paper = paper_figures(str(s["method"]), str(s.get("seg", "")))
         gibson = (
             f"{paper['gibson_sr']:.3f} / {paper['gibson_spl']:.3f}" if "gibson_sr" in paper else ""
         )
