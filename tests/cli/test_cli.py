@@ -157,9 +157,11 @@ def test_demo_tour_writes_video_and_pictures(
 
 
 def test_demo_records_an_agent_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`demo` runs the map-based agent on a val episode: video, stills, maps and metrics."""
+    """`demo` runs the trained FSE agent (committed policy and segmenter) on a val episode:
+    video, stills, maps and metrics."""
     assert main(["demo", "--size", "160x120", "--out", str(tmp_path)]) == 0
     metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["config"]["method"] == "fse" and metrics["config"]["seg"] == "learned"
     assert metrics["steps"] >= 1 and 0.0 <= metrics["spl"] <= 1.0
     assert Path(metrics["video"]).stat().st_size > 1000
     assert (tmp_path / "house_map.png").exists()
@@ -222,3 +224,16 @@ def test_eval_video_writes_one_mp4_per_episode(
     videos = list((tmp_path / "o" / "videos").glob("*.mp4"))
     assert [v.stem for v in videos] == [easiest.episode_id]
     assert (tmp_path / "o" / "videos" / f"{easiest.episode_id}_map.png").exists()
+
+
+def test_frame_sizes_parse_as_width_by_height() -> None:
+    """'160x120' is (160, 120) for every command taking a size; malformed or tiny sizes are
+    argparse errors."""
+    import argparse
+
+    from fsenav.cli.common import resolution
+
+    assert resolution("160x120") == (160, 120) and resolution("640X480") == (640, 480)
+    for bad in ("160", "ax b", "4x4"):
+        with pytest.raises(argparse.ArgumentTypeError):
+            resolution(bad)

@@ -10,14 +10,12 @@ import numpy as np
 import pytest
 
 from fsenav.core.categories import NUM_CATEGORIES
-from fsenav.core.errors import FsenavError
 from fsenav.perception.seg_dataset import (
     DatasetError,
     FrameBatch,
     SegDatasetConfig,
     labels_from_instances,
     load_dataset,
-    parse_size,
     read_shard,
     sample_poses,
     shard_path,
@@ -94,14 +92,6 @@ def test_empty_or_foreign_folders_are_user_errors(tmp_path: Path) -> None:
     write_meta(tmp_path, SegDatasetConfig())
     with pytest.raises(DatasetError, match="fsenav seg dataset"):
         load_dataset(tmp_path)
-
-
-def test_sizes_parse_as_width_by_height() -> None:
-    """'160x120' is (160, 120); malformed or tiny sizes are user errors."""
-    assert parse_size("160x120") == (160, 120)
-    for bad in ("160", "ax b", "8x8"):
-        with pytest.raises(FsenavError):
-            parse_size(bad)
 
 
 def test_rendered_frames_are_labelled_with_the_visible_objects_category() -> None:

@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fsenav.cli.common import resolution
 from fsenav.core.errors import FsenavError
 
 if TYPE_CHECKING:
@@ -38,7 +39,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def _add_render_args(p: argparse.ArgumentParser, houses: int, frames: int) -> None:
     p.add_argument("--houses", type=int, default=houses, help="houses of the split to render")
     p.add_argument("--frames-per-house", type=int, default=frames, help="frames per house")
-    p.add_argument("--size", default="160x120", help="frame size WxH (default 160x120)")
+    p.add_argument(
+        "--size", type=resolution, default=(160, 120), help="frame size WxH (default 160x120)"
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the camera poses")
 
 
@@ -89,9 +92,9 @@ def _add_eval(sub: Any) -> None:
 
 def _dataset_config(args: argparse.Namespace) -> SegDatasetConfig:
     """The frames ``seg dataset`` and ``seg eval`` render, from their shared options."""
-    from fsenav.perception.seg_dataset import SegDatasetConfig, parse_size
+    from fsenav.perception.seg_dataset import SegDatasetConfig
 
-    w, h = parse_size(args.size)
+    w, h = args.size
     return SegDatasetConfig(
         split=args.split,
         num_houses=args.houses,

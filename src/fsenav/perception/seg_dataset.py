@@ -105,17 +105,6 @@ class SegDatasetConfig:
         return (self.width_px, self.height_px)
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``"160x120"`` -> ``(160, 120)`` (width, height)."""
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError as err:
-        raise FsenavError(f"size must look like 160x120, got {text!r}") from err
-    if w < 16 or h < 16:
-        raise FsenavError(f"size {text!r} is below 16x16")
-    return w, h
-
-
 @dataclass
 class FrameBatch:
     """Frames of one or more houses (arrays share the first axis N)."""
