@@ -109,7 +109,8 @@ class AgentSnapshot:
     Attributes:
         step: low-level steps taken in this episode.
         goal: the current long-term goal, if any.
-        candidates_ij: (k, 2) local cells of the frontier candidates of the last global step.
+        candidates_global_ij: (k, 2) global cells of the frontier candidates of the last global
+            step (global, so that they stay put when the local window re-centres; -1 = none).
         candidates_mask: (k,) their validity.
         plan: the last local-planner decision.
         trajectory_xy: (T, 2) map-frame positions visited.
@@ -117,7 +118,7 @@ class AgentSnapshot:
 
     step: int
     goal: LongTermGoal | None
-    candidates_ij: NDArray[np.int64]
+    candidates_global_ij: NDArray[np.int64]
     candidates_mask: NDArray[np.bool_]
     plan: PlanStep | None
     trajectory_xy: NDArray[np.float64]
@@ -267,7 +268,9 @@ class NavAgent:
             if not self._is_excluded(f.candidate_ij)
         ]
         cands = frontier_candidates(scored, explored.shape, cfg.top_k, "cost_utility")
-        self._cands_ij, self._cands_mask = cands.cells_ij.copy(), cands.mask.copy()
+        offset = np.asarray(self.mapper.local_offset_ij, np.int64)
+        self._cands_ij = np.where(cands.cells_ij >= 0, cands.cells_ij + offset, -1)
+        self._cands_mask = cands.mask.copy()
         self._context = GlobalStepContext(
             local_map=self.mapper.local_map,
             explored=explored,
@@ -306,7 +309,7 @@ class NavAgent:
         return AgentSnapshot(
             step=self._step,
             goal=self._goal,
-            candidates_ij=self._cands_ij.copy(),
+            candidates_global_ij=self._cands_ij.copy(),
             candidates_mask=self._cands_mask.copy(),
             plan=self._plan,
             trajectory_xy=np.asarray(self._trajectory, np.float64).reshape(-1, 2),

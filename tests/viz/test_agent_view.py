@@ -89,7 +89,9 @@ def snapshot(
     return AgentSnapshot(
         step=step,
         goal=goal,
-        candidates_ij=np.full((4, 2), -1, np.int64) if candidates_ij is None else candidates_ij,
+        candidates_global_ij=(
+            np.full((4, 2), -1, np.int64) if candidates_ij is None else candidates_ij
+        ),
         candidates_mask=np.zeros(4, bool) if candidates_mask is None else candidates_mask,
         plan=plan,
         trajectory_xy=np.zeros((0, 2)) if trajectory_xy is None else trajectory_xy,
@@ -279,6 +281,23 @@ def test_goal_spot_candidates_and_waypoint_are_drawn() -> None:
             assert orange[y - 14 : y + 15, x - 14 : x + 15].any() == bool(valid), k
 
 
+def test_candidates_stay_put_when_the_window_recentres() -> None:
+    """Candidates are kept in global cells: with the window moved by (10, 0) cells, a candidate
+    at global (60, 80) is drawn at local (50, 80), where the map shows it."""
+    n = 100
+    cands = np.array([[60, 80], [-1, -1], [-1, -1], [-1, -1]], np.int64)
+    agent = fake_agent(n, candidates_ij=cands, candidates_mask=np.array([1, 0, 0, 0], bool))
+    agent.mapper.local_offset_ij = (10, 0)
+    height = 400 + TITLE_BAND_PX
+    frame = agent_frame(np.zeros((height, 4, 3), np.uint8), agent, "tv", None, None, height)
+    orange = color_mask(frame[TITLE_BAND_PX:, 4 : 4 + 400], CANDIDATE_RGB, tol=40)
+    view = MapView.whole(n, 400)
+    x, y = np.round(map_to_display([50.5, 80.5], view)).astype(int)
+    sx, sy = np.round(map_to_display([60.5, 80.5], view)).astype(int)
+    assert orange[y - 14 : y + 15, x - 14 : x + 15].any()
+    assert not orange[sy - 14 : sy + 15, sx - 14 : sx + 15].any()
+
+
 def test_object_goal_is_haloed_blue_and_keeps_its_colour() -> None:
     """An object goal gets a blue outline around its cells, which keep their palette colour;
     the stale frontier candidates are not drawn."""
@@ -443,7 +462,7 @@ class M:
 
 class A:
     mapper = M()
-    snapshot = SimpleNamespace(step=3, goal=None, candidates_ij=np.zeros((4, 2), np.int64),
+    snapshot = SimpleNamespace(step=3, goal=None, candidates_global_ij=np.zeros((4, 2), np.int64),
                                candidates_mask=np.zeros(4, bool), plan=None,
                                trajectory_xy=np.zeros((0, 2)))
 

@@ -432,7 +432,9 @@ def draw_overlays(img: NDArray[np.uint8], agent: AgentLike, view: MapView) -> No
         )
         draw_goal(img, local, snap.goal.kind, view)
     if snap.goal is None or snap.goal.kind != "object":
-        draw_candidates(img, snap.candidates_ij, snap.candidates_mask, view)
+        cands = np.asarray(snap.candidates_global_ij, np.int64)
+        local = np.where(cands >= 0, cands - np.asarray(mapper.local_offset_ij, np.int64), -1)
+        draw_candidates(img, local, snap.candidates_mask, view)
     if snap.plan is not None:
         draw_short_term_goal(img, snap.plan.short_term_goal_ij, view)
     draw_agent(img, mapper.agent_pose, grid, view)
