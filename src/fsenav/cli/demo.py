@@ -1,7 +1,8 @@
 """``fsenav demo``: the main job of ``make demo``.
 
-By default it runs the map-based agent on one episode of the committed val split and records
-it; ``--tour`` instead walks an oracle through a generated house (the simulator alone).
+By default it runs the trained FSE agent (the committed policy and segmenter weights) on one
+episode of the committed val split and records it; ``--tour`` instead walks an oracle through a
+generated house (the simulator alone).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ def register(sub: SubParsers) -> None:
         "demo", help="run the agent on a val episode; write video, maps, metrics"
     )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
-    parser.add_argument("--method", default="fse-no-policy", help=f"one of: {', '.join(METHODS)}")
+    parser.add_argument("--method", default="fse", help=f"one of: {', '.join(METHODS)}")
     parser.add_argument(
         "--seg",
         help="segmenter: gt, learned, FILE.pt, module:fn (default: learned for learned policies)",

@@ -33,10 +33,10 @@ from fsenav.viz.house_map import EpisodeOverlay, NavigableOverlay, draw_house_ma
 class AgentDemoConfig:
     """What the agent demo runs."""
 
-    method: str = "fse-no-policy"
-    """A method of :data:`fsenav.eval.methods.METHODS`."""
-    seg: str = "gt"
-    """Segmenter spec (``gt``, ``learned``, ...)."""
+    method: str = "fse"
+    """A method of :data:`fsenav.eval.methods.METHODS` (default: the trained FSE policy)."""
+    seg: str = "learned"
+    """Segmenter spec (``gt``, ``learned``, ...; default: the committed RGB-D segmenter)."""
     split: str = "val"
     """Split name of the committed dataset, or a dataset folder."""
     episode: int = 45
