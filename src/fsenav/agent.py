@@ -178,7 +178,7 @@ class NavAgent:
         self._prev_pose: Pose2D | None = None
         self._last_action: int | None = None
         self._plan: PlanStep | None = None
-        self._cands_ij = np.full((self.config.frontier.top_k, 2), -1, np.int64)
+        self._cands_global_ij = np.full((self.config.frontier.top_k, 2), -1, np.int64)
         self._cands_mask = np.zeros(self.config.frontier.top_k, bool)
         self._trajectory: list[tuple[float, float]] = []
         self._pose_now: Pose2D | None = None
@@ -269,7 +269,7 @@ class NavAgent:
         ]
         cands = frontier_candidates(scored, explored.shape, cfg.top_k, "cost_utility")
         offset = np.asarray(self.mapper.local_offset_ij, np.int64)
-        self._cands_ij = np.where(cands.cells_ij >= 0, cands.cells_ij + offset, -1)
+        self._cands_global_ij = np.where(cands.cells_ij >= 0, cands.cells_ij + offset, -1)
         self._cands_mask = cands.mask.copy()
         self._context = GlobalStepContext(
             local_map=self.mapper.local_map,
@@ -309,7 +309,7 @@ class NavAgent:
         return AgentSnapshot(
             step=self._step,
             goal=self._goal,
-            candidates_global_ij=self._cands_ij.copy(),
+            candidates_global_ij=self._cands_global_ij.copy(),
             candidates_mask=self._cands_mask.copy(),
             plan=self._plan,
             trajectory_xy=np.asarray(self._trajectory, np.float64).reshape(-1, 2),

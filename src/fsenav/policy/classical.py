@@ -15,6 +15,8 @@ selector; these classes only choose where to explore.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import cv2
 import numpy as np
 
@@ -60,7 +62,9 @@ class RandomSampleSelector:
     as they do for the planner.
     """
 
-    def __init__(self, clearance_cells: int = 4, region: str = "explored") -> None:
+    def __init__(
+        self, clearance_cells: int = 4, region: Literal["explored", "map"] = "explored"
+    ) -> None:
         if region not in ("explored", "map"):
             raise ValueError(f"region must be 'explored' or 'map', got {region!r}")
         self._kernel = np.ones((2 * clearance_cells + 1, 2 * clearance_cells + 1), np.uint8)
