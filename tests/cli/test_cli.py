@@ -116,6 +116,26 @@ def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str
             ],
             "unknown split",
         ),
+        (["headroom", "--split", "val"], "evaluation only"),
+        (["headroom", "--world", "moon"], "unknown world 'moon'"),
+        (["headroom", "--choosers", "top1,best"], "unknown chooser"),
+        (
+            [
+                "dataset",
+                "generate",
+                "--split",
+                "tune",
+                "--scenes",
+                "1",
+                "--episodes-per-scene",
+                "1",
+                "--world",
+                "moon",
+                "--out",
+                "x",
+            ],
+            "unknown world",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line(
@@ -237,3 +257,15 @@ def test_frame_sizes_parse_as_width_by_height() -> None:
     for bad in ("160", "ax b", "4x4"):
         with pytest.raises(argparse.ArgumentTypeError):
             resolution(bad)
+
+
+def test_headroom_prints_a_table_and_writes_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`headroom` with one house and one episode prints the chooser table and writes it."""
+    out = tmp_path / "headroom.json"
+    args = ["headroom", "--scenes", "1", "--episodes-per-scene", "1", "--choosers", "top1"]
+    assert main([*args, "--processes", "1", "--out", str(out)]) == 0
+    assert "| top1 | 1 |" in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["world"] == "default" and doc["results"][0]["episodes"] == 1

@@ -27,6 +27,7 @@ from fsenav.sim.episodes import (
     read_manifest,
     scene_seeds,
     write_episode_file,
+    write_manifest,
 )
 from fsenav.sim.navigability import NavGrid
 from fsenav.sim.scene import Scene
@@ -234,3 +235,19 @@ def test_scene_loader_regenerates_from_manifest_or_fails(dataset: Path) -> None:
     loader = DatasetSceneLoader(dataset, "val")
     with pytest.raises(FsenavError, match="no generator seed"):
         loader("house_9999999.glb")
+
+
+def test_manifest_records_the_world_and_the_loader_uses_it(tmp_path: Path) -> None:
+    """A split of the ``large`` world says so in its manifest and its scenes regenerate
+    with the large settings; default-world manifests carry no ``world`` key (unchanged)."""
+    from fsenav.sim.houses import generate_house, world_config
+
+    seeds = {"house_1000000": 1_000_000}
+    write_manifest(tmp_path / "val", seeds, "val", 0, world="large")
+    assert read_manifest(tmp_path / "val").world == "large"
+    loaded = DatasetSceneLoader(tmp_path, "val")("house_1000000")
+    expected = generate_house(1_000_000, world_config("large"))
+    assert len(loaded.rooms) == len(expected.rooms) and loaded.objects == expected.objects
+    write_manifest(tmp_path / "train", seeds, "train", 0)
+    doc = json.loads((tmp_path / "train" / "scenes.json").read_text())
+    assert "world" not in doc and read_manifest(tmp_path / "train").world == "default"

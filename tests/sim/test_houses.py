@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from fsenav.core.categories import CATEGORIES, GOAL_CATEGORIES
-from fsenav.sim.houses import HouseConfig, generate_house
+from fsenav.sim.houses import HouseConfig, UnknownWorldError, generate_house, world_config
 from fsenav.sim.scene import STRUCTURE_INSTANCE_ID, ObjectInstance, Scene
 
 SEEDS = tuple(range(8))
@@ -213,3 +213,22 @@ def test_triangle_budget() -> None:
     """Houses stay within a renderer-friendly budget of roughly 3k-40k triangles."""
     for seed in SEEDS[:4]:
         assert 3_000 <= house(seed).mesh.num_triangles <= 40_000
+
+
+def _footprint_area(scene: Scene) -> float:
+    """Floor area inside the walls (sum of the room rectangles), m2."""
+    return sum((r.max_xz[0] - r.min_xz[0]) * (r.max_xz[1] - r.min_xz[1]) for r in scene.rooms)
+
+
+def test_large_world_builds_bigger_houses_with_more_rooms() -> None:
+    """The ``large`` world's houses are larger and have more rooms than the default world's
+    for the same seeds, within its configured ranges; an unknown world is a one-line error."""
+    large = world_config("large")
+    for seed in (0, 1, 2):
+        small, big = house(seed), generate_house(seed, large)
+        assert len(big.rooms) >= large.rooms[0] and len(big.rooms) <= large.rooms[1]
+        assert _footprint_area(big) > _footprint_area(small)
+        assert _footprint_area(big) >= 0.85 * large.area_m2[0]  # walls take the rest
+        assert {"bed", "toilet", "couch", "tv"} <= {o.category for o in big.objects}
+    with pytest.raises(UnknownWorldError, match="unknown world 'moon'; known: default, large"):
+        world_config("moon")

@@ -18,7 +18,7 @@ Register = Callable[["argparse._SubParsersAction[argparse.ArgumentParser]"], Non
 
 def _subcommands() -> list[Register]:
     # Imported here so `fsenav --help` stays fast and one broken module names itself.
-    from fsenav.cli import bench, dataset, demo, evaluate, report, seg, train, view
+    from fsenav.cli import bench, dataset, demo, evaluate, headroom, report, seg, train, view
 
     return [
         demo.register,
@@ -26,6 +26,7 @@ def _subcommands() -> list[Register]:
         view.register,
         evaluate.register,
         train.register,
+        headroom.register,
         report.register,
         bench.register,
         seg.register,

@@ -27,6 +27,7 @@ def register(sub: SubParsers) -> None:
     )
     gen.add_argument("--seed", type=int, default=0, help="block of house seeds within the split")
     gen.add_argument("--out", type=Path, required=True, help="dataset folder DIR")
+    gen.add_argument("--world", default="default", help="house generator: default, large")
     gen.add_argument(
         "--save-glb",
         action="store_true",
@@ -45,8 +46,10 @@ def register(sub: SubParsers) -> None:
 def _generate(args: argparse.Namespace) -> int:
     from fsenav.sim.episode_generation import generate_split
     from fsenav.sim.episodes import scene_seeds
+    from fsenav.sim.houses import world_config
 
     scene_seeds(args.split, args.scenes, args.seed)  # bad split or seed: fail before any output
+    world_config(args.world)  # likewise an unknown world
     bar = tqdm(total=args.scenes, desc=f"split {args.split}", unit="house")
 
     def progress(done: int, total: int, scene_id: str) -> None:
@@ -62,11 +65,13 @@ def _generate(args: argparse.Namespace) -> int:
             args.out,
             save_glb=args.save_glb,
             progress=progress,
+            world=args.world,
         )
     finally:
         bar.close()
     report: dict[str, Any] = {
         "split": summary.split,
+        "world": args.world,
         "folder": str(summary.folder),
         "scenes": len(summary.scene_ids),
         "episodes": summary.num_episodes,

@@ -34,6 +34,9 @@ def register(sub: SubParsers) -> None:
     parser.add_argument(
         "--scenes", type=positive_int, default=40, help="houses generated when no --dataset"
     )
+    parser.add_argument(
+        "--world", default="default", help="house generator when no --dataset: default, large"
+    )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -68,6 +71,7 @@ def _train(args: argparse.Namespace) -> int:
         num_scenes=args.scenes if args.preset != "debug" else default.num_scenes,
         episodes_per_scene=default.episodes_per_scene,
         seed=default.seed,
+        world=args.world,
     )
     config = TrainConfig.from_preset(
         args.method,

@@ -59,6 +59,9 @@ class EpisodeSourceConfig:
     """Episodes asked per generated house."""
     seed: int = 0
     """Block of house seeds within the split (``fsenav.sim.episodes.scene_seeds``)."""
+    world: str = "default"
+    """House generator (:data:`fsenav.sim.houses.WORLDS`) when generating; a dataset folder's
+    manifest names its own."""
 
 
 @dataclass(frozen=True)
@@ -129,17 +132,18 @@ class GlobalEnvConfig:
 class _HouseLoader:
     """``scene_id -> Scene`` regenerating procedural houses from their seeds (picklable)."""
 
-    def __init__(self, seeds_by_name: dict[str, int]) -> None:
+    def __init__(self, seeds_by_name: dict[str, int], world: str = "default") -> None:
         self.seeds_by_name = seeds_by_name
+        self.world = world
 
     def __call__(self, scene_id: str) -> Scene:
         from fsenav.sim.episodes import UnknownSceneError, scene_name_of
-        from fsenav.sim.houses import generate_house
+        from fsenav.sim.houses import generate_house, world_config
 
         name = scene_name_of(scene_id)
         if name not in self.seeds_by_name:
             raise UnknownSceneError(f"scene {name!r} is not one of the generated training houses")
-        return generate_house(self.seeds_by_name[name], scene_id=name)
+        return generate_house(self.seeds_by_name[name], world_config(self.world), scene_id=name)
 
 
 def load_training_episodes(
@@ -171,18 +175,19 @@ def _generate_episodes(
 ) -> tuple[list[ObjectNavEpisode], Callable[[str], Scene]]:
     from fsenav.sim import episodes as ep
     from fsenav.sim.episode_generation import generate_scene_episodes
-    from fsenav.sim.houses import generate_house
+    from fsenav.sim.houses import generate_house, world_config
 
+    house_config = world_config(source.world)
     seeds: dict[str, int] = {}
     episodes: list[ObjectNavEpisode] = []
     for house_seed in ep.scene_seeds(source.split, source.num_scenes, source.seed):
         name = ep.scene_id_for_seed(house_seed)
-        scene = generate_house(house_seed, scene_id=name)
+        scene = generate_house(house_seed, house_config, scene_id=name)
         rng = np.random.default_rng([house_seed, 0x0E715])
         found, _ = generate_scene_episodes(scene, source.episodes_per_scene, rng)
         episodes += found
         seeds[name] = house_seed
-    return episodes, _HouseLoader(seeds)
+    return episodes, _HouseLoader(seeds, source.world)
 
 
 # --------------------------------------------------------------------------- the env

@@ -16,6 +16,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Final
 
@@ -41,7 +42,7 @@ from fsenav.sim.episodes import (
     write_manifest,
 )
 from fsenav.sim.gltf_io import save_scene
-from fsenav.sim.houses import generate_house
+from fsenav.sim.houses import HouseConfig, generate_house, world_config
 from fsenav.sim.navigability import DistanceField, NavGrid, NavGridConfig, NoNavigableTargetError
 from fsenav.sim.scene import ObjectInstance, Scene
 
@@ -320,6 +321,7 @@ def generate_split(
     config: EpisodeGenConfig = EpisodeGenConfig(),
     progress: ProgressFn | None = None,
     scene_factory: Callable[[int, str], Scene] | None = None,
+    world: str = "default",
 ) -> SplitSummary:
     """Generate a split's houses and ObjectNav-v1 episode files under ``out_dir``.
 
@@ -334,8 +336,11 @@ def generate_split(
         progress: called after each scene.
         scene_factory: ``(house_seed, scene_id) -> Scene``; defaults to
             :func:`fsenav.sim.houses.generate_house` (tests pass hand-made scenes).
+        world: the :data:`fsenav.sim.houses.WORLDS` entry the houses come from (recorded in
+            the manifest).
 
     Raises:
+        UnknownWorldError: ``world`` is not known.
         UnknownSplitError: ``split`` is not known.
         UnknownCategoryError: a category in ``config`` is not a goal category.
     """
@@ -344,7 +349,8 @@ def generate_split(
     for c in config.categories:
         task_id(c)
     folder = split_dir(out_dir, split)
-    factory = scene_factory or _default_scene_factory
+    house_config = world_config(world)
+    factory = scene_factory or partial(_default_scene_factory, house_config)
     ids: list[str] = []
     counts = dict.fromkeys(config.categories, 0)
     total = 0
@@ -362,13 +368,13 @@ def generate_split(
             counts[ep.object_category] += 1
         if progress is not None:
             progress(k + 1, len(seeds), scene_id)
-    write_manifest(folder, dict(zip(ids, seeds, strict=True)), split, seed)
+    write_manifest(folder, dict(zip(ids, seeds, strict=True)), split, seed, world)
     write_json_atomic(folder / f"{split}.json.gz", {"episodes": [], **category_maps()}, None)
     return SplitSummary(split, folder, tuple(ids), total, counts, time.perf_counter() - t0)
 
 
-def _default_scene_factory(house_seed: int, scene_id: str) -> Scene:
-    scene: Scene = generate_house(house_seed, scene_id=scene_id)
+def _default_scene_factory(config: HouseConfig, house_seed: int, scene_id: str) -> Scene:
+    scene: Scene = generate_house(house_seed, config, scene_id=scene_id)
     return scene
 
 

@@ -42,7 +42,7 @@ from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import quaternion_to_heading
 from fsenav.io.atomic import write_json_atomic
 from fsenav.sim.gltf_io import load_scene
-from fsenav.sim.houses import GENERATOR_VERSION, generate_house
+from fsenav.sim.houses import GENERATOR_VERSION, generate_house, world_config
 from fsenav.sim.scene import Scene
 
 SPLIT_SEED_BASES: Final[dict[str, int]] = {
@@ -495,17 +495,29 @@ class SceneManifest:
         scenes_dir: folder of the ``.glb`` files (absolute, resolved on read).
         generator_version: :data:`fsenav.sim.houses.GENERATOR_VERSION` that made the houses.
         path: the manifest file.
+        world: the :data:`fsenav.sim.houses.WORLDS` entry that made the houses.
     """
 
     scene_seeds: dict[str, int]
     scenes_dir: Path
     generator_version: int = GENERATOR_VERSION
     path: Path | None = None
+    world: str = "default"
 
 
-def write_manifest(folder: Path, scene_seeds_by_id: dict[str, int], split: str, seed: int) -> None:
-    """Write ``folder/scenes.json`` atomically (scenes folder stored relative to ``folder``)."""
-    doc = {
+def write_manifest(
+    folder: Path,
+    scene_seeds_by_id: dict[str, int],
+    split: str,
+    seed: int,
+    world: str = "default",
+) -> None:
+    """Write ``folder/scenes.json`` atomically (scenes folder stored relative to ``folder``).
+
+    The ``world`` key is written only for worlds other than ``default``, so manifests of the
+    default world stay as they were.
+    """
+    doc: dict[str, Any] = {
         "split": split,
         "seed": seed,
         "generator": "fsenav.sim.houses.generate_house",
@@ -513,6 +525,8 @@ def write_manifest(folder: Path, scene_seeds_by_id: dict[str, int], split: str, 
         "scenes_dir": os.path.join("..", SCENES_FOLDER),
         "scenes": scene_seeds_by_id,
     }
+    if world != "default":
+        doc["world"] = world
     write_json_atomic(folder / MANIFEST_NAME, doc)
 
 
@@ -528,15 +542,16 @@ def read_manifest(folder: Path | str) -> SceneManifest:
         scenes = {str(k): int(v) for k, v in doc["scenes"].items()}
         scenes_dir = (path.parent / str(doc.get("scenes_dir", f"../{SCENES_FOLDER}"))).resolve()
         version = int(doc.get("generator_version", 1))
+        world = str(doc.get("world", "default"))
     except FileNotFoundError:
         raise EpisodeFileError(f"{path}: no such scene manifest") from None
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise EpisodeFileError(f"{path}: malformed scene manifest ({exc!r:.80})") from None
-    return SceneManifest(scenes, scenes_dir, version, path)
+    return SceneManifest(scenes, scenes_dir, version, path, world)
 
 
 def load_or_generate_scene(
-    scene_id: str, scenes_dir: Path | str, house_seed: int | None = None
+    scene_id: str, scenes_dir: Path | str, house_seed: int | None = None, world: str = "default"
 ) -> Scene:
     """A scene from ``scenes_dir/<scene>.glb`` if present, else regenerated from its seed.
 
@@ -544,9 +559,11 @@ def load_or_generate_scene(
         scene_id: ``<scene>.glb`` (or the bare name) relative to ``scenes_dir``.
         scenes_dir: folder of ``.glb`` files.
         house_seed: the generator seed (from the manifest); None if unknown.
+        world: the generator settings (from the manifest).
 
     Raises:
         UnknownSceneError: no file and no seed.
+        UnknownWorldError: ``world`` is not known.
     """
     name = scene_name_of(scene_id)
     glb = Path(scenes_dir) / f"{name}.glb"
@@ -554,7 +571,7 @@ def load_or_generate_scene(
         return load_scene(glb)
     if house_seed is None:
         raise UnknownSceneError(f"scene {name!r}: no {glb} and no generator seed in a manifest")
-    return generate_house(house_seed, scene_id=name)
+    return generate_house(house_seed, world_config(world), scene_id=name)
 
 
 class DatasetSceneLoader:
@@ -580,5 +597,5 @@ class DatasetSceneLoader:
     def __call__(self, scene_id: str) -> Scene:
         name = scene_name_of(scene_id)
         return load_or_generate_scene(
-            name, self.manifest.scenes_dir, self.manifest.scene_seeds.get(name)
+            name, self.manifest.scenes_dir, self.manifest.scene_seeds.get(name), self.manifest.world
         )

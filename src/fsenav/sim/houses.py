@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fsenav.core.categories import canonical_category
+from fsenav.core.errors import FsenavError
 from fsenav.sim.furniture import models_mesh
 from fsenav.sim.materials import floor_look, sample_lighting, sample_look, wall_look
 from fsenav.sim.placement import PlacedObject, PlacementConfig, door_side, furnish_house
@@ -67,6 +68,31 @@ class HouseConfig:
     """Layouts drawn before giving up (one that fails a check is redrawn)."""
     placement: PlacementConfig = field(default_factory=PlacementConfig)
     """Furnishing clearances and counts."""
+
+
+WORLDS: dict[str, HouseConfig] = {
+    "default": HouseConfig(),
+    "large": HouseConfig(area_m2=(200.0, 400.0), rooms=(8, 16)),
+}
+"""Named house generators ("worlds"). ``default`` made the committed val split; ``large``
+has bigger houses with more rooms, where the order in which rooms are explored decides more
+episodes within Habitat's 500 steps (RESULTS.md measures what that does to each method).
+A dataset's manifest records its world, so its houses regenerate with the same settings."""
+
+
+class UnknownWorldError(FsenavError, ValueError):
+    """A world name that is not in :data:`WORLDS`."""
+
+
+def world_config(name: str) -> HouseConfig:
+    """The house generator settings of world ``name``.
+
+    Raises:
+        UnknownWorldError: the name is not known (the message lists the known ones).
+    """
+    if name not in WORLDS:
+        raise UnknownWorldError(f"unknown world {name!r}; known: {', '.join(WORLDS)}")
+    return WORLDS[name]
 
 
 class HouseGenerationError(RuntimeError):

@@ -1,0 +1,78 @@
+"""The headroom choosers: map cells land on the right world spot; the oracle reads true
+geodesic distances; each chooser's run adds up."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
+from fsenav.rl.headroom import (
+    HeadroomConfig,
+    candidate_goal_distances,
+    format_table,
+    global_cell_to_world,
+    play_chooser,
+)
+
+
+def test_agent_cell_maps_back_to_its_world_position(fse_env: GlobalPolicyEnv) -> None:
+    """After a few steps the agent's global map cell, taken back to the world, is where the
+    simulator has the agent (within one map cell of 5 cm)."""
+    fse_env.reset(seed=5)
+    for action in (0, 0, 1):
+        fse_env.step(action if fse_env.action_masks()[action] else 0)
+        pose = fse_env.agent.mapper.agent_pose
+        i, j = fse_env.agent.mapper.global_grid.xy_to_ij_float(pose.x_m, pose.y_m)
+        x, z = global_cell_to_world(fse_env, i, j)
+        truth = fse_env.sim.agent_state.position
+        assert math.hypot(x - truth[0], z - truth[2]) < 0.05
+
+
+def test_candidate_distances_are_true_geodesics_of_valid_candidates(
+    fse_env: GlobalPolicyEnv,
+) -> None:
+    """Valid candidates get a finite distance that matches the goal field at their cell;
+    invalid ones get inf; the agent's own distance to the goal is not below the nearest
+    candidate's minus the walk between them (triangle inequality on the geodesic)."""
+    fse_env.reset(seed=2)
+    mask = fse_env.action_masks()
+    distances = candidate_goal_distances(fse_env)
+    assert distances.shape == mask.shape
+    assert np.isinf(distances[~mask]).all()
+    valid = np.flatnonzero(mask & np.isfinite(distances))
+    assert len(valid) >= 1
+    cells = fse_env.agent.snapshot.candidates_global_ij
+    here = fse_env.sim.agent_state.position
+    d_here = fse_env.sim.goal_distance_field.at(float(here[0]), float(here[2]))
+    for a in valid:
+        x, z = global_cell_to_world(fse_env, float(cells[a, 0]), float(cells[a, 1]))
+        assert distances[a] == pytest.approx(fse_env.sim.goal_distance_field.at(x, z))
+        assert distances[a] + math.hypot(x - here[0], z - here[2]) >= d_here - 0.2
+
+
+def test_choosers_play_every_episode(debug_config: GlobalEnvConfig) -> None:
+    """Each chooser plays all episodes of the source; top1 never leaves the top frontier;
+    outcomes are counted consistently; the table names the oracle's margin."""
+    config = HeadroomConfig(env=replace(debug_config), seed=0)
+    env = GlobalPolicyEnv(config.env)
+    try:
+        results = [play_chooser(c, config, env=env) for c in ("top1", "oracle", "random")]
+    finally:
+        env.close()
+    n = len(env.sim.episodes)
+    for r in results:
+        assert r.episodes == n
+        assert 0.0 <= r.spl <= r.success <= 1.0
+        assert r.timeouts + r.wrong_stops == n - round(r.success * n)
+        assert 0 < r.frames <= debug_config.sim.max_steps
+    assert results[0].not_top1 == 0.0
+    assert "oracle - top1: SR" in format_table(results)
+
+
+def test_unknown_chooser_is_refused(debug_config: GlobalEnvConfig) -> None:
+    with pytest.raises(ValueError, match="unknown chooser"):
+        play_chooser("best", HeadroomConfig(env=debug_config))  # type: ignore[arg-type]
