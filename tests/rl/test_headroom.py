@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -76,3 +77,32 @@ def test_choosers_play_every_episode(debug_config: GlobalEnvConfig) -> None:
 def test_unknown_chooser_is_refused(debug_config: GlobalEnvConfig) -> None:
     with pytest.raises(ValueError, match="unknown chooser"):
         play_chooser("best", HeadroomConfig(env=debug_config))  # type: ignore[arg-type]
+
+
+def test_policy_chooser_plays_an_exported_policy(
+    debug_config: GlobalEnvConfig, tmp_path: Path
+) -> None:
+    """The ``policy`` chooser runs an exported policy (an untrained one of the debug layout)
+    through the same selector that evaluation uses."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from fsenav.rl.checkpoint import export_policy
+    from fsenav.rl.train import TrainConfig, _new_model
+
+    train_cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
+    try:
+        model = _new_model(train_cfg, venv)
+        path = tmp_path / "policy.pt"
+        export_policy(model.policy, debug_config.io, train_cfg.net, path, train_cfg.to_json())
+    finally:
+        venv.close()
+    config = HeadroomConfig(env=debug_config, policy_checkpoint=str(path))
+    env = GlobalPolicyEnv(config.env)
+    try:
+        result = play_chooser("policy", config, env=env)
+    finally:
+        env.close()
+    assert result.episodes == len(env.sim.episodes) and 0.0 <= result.success <= 1.0
+    with pytest.raises(ValueError, match="policy_checkpoint"):
+        play_chooser("policy", HeadroomConfig(env=debug_config))

@@ -28,7 +28,12 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--world", default="default", help="house generator: default, large")
     parser.add_argument(
-        "--choosers", default="top1,random,oracle", help="comma-separated: top1,random,oracle"
+        "--choosers",
+        default="top1,random,oracle",
+        help="comma-separated: top1,random,oracle (policy: added by --policy)",
+    )
+    parser.add_argument(
+        "--policy", type=Path, metavar="PT", help="exported policy for the 'policy' chooser"
     )
     parser.add_argument("--processes", type=positive_int, default=2, help="choosers in parallel")
     parser.add_argument("--seed", type=int, default=0, help="seed of resets and random choices")
@@ -53,6 +58,14 @@ def _headroom(args: argparse.Namespace) -> int:
     unknown = [c for c in choosers if c not in CHOOSERS]
     if unknown or not choosers:
         raise FsenavError(f"unknown chooser(s) {unknown}; known: {', '.join(CHOOSERS)}")
+    if "policy" in choosers and args.policy is None:
+        raise FsenavError("the 'policy' chooser needs --policy PATH (an exported policy.pt)")
+    if args.policy is not None:
+        from fsenav.rl.checkpoint import load_policy
+
+        load_policy(args.policy, ("fse", "fse-no-frontier-map"))  # fail early, one line
+        if "policy" not in choosers:
+            choosers = (*choosers, "policy")
     world_config(args.world)  # an unknown world fails before any house is built
     source = EpisodeSourceConfig(
         split=args.split,
@@ -62,7 +75,12 @@ def _headroom(args: argparse.Namespace) -> int:
     )
     if args.split in FORBIDDEN_SPLITS:
         raise TrainSplitError(f"the {args.split!r} split is for evaluation only; use tune or train")
-    config = HeadroomConfig(env=headroom_env(source), choosers=choosers, seed=args.seed)
+    config = HeadroomConfig(
+        env=headroom_env(source),
+        choosers=choosers,
+        seed=args.seed,
+        policy_checkpoint=str(args.policy) if args.policy is not None else None,
+    )
     results = run_headroom(config, processes=args.processes)
     print(format_table(results))
     if args.out is not None:

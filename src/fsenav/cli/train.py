@@ -37,6 +37,13 @@ def register(sub: SubParsers) -> None:
     parser.add_argument(
         "--world", default="default", help="house generator when no --dataset: default, large"
     )
+    parser.add_argument(
+        "--imitation",
+        type=int,
+        default=0,
+        metavar="N",
+        help="warm start: clone N oracle frontier decisions before PPO (0: pure PPO)",
+    )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -62,7 +69,11 @@ def _train(args: argparse.Namespace) -> int:
     if args.method is None or args.out is None:
         raise FsenavError("fsenav train needs --method and --out (or --plot DIR)")
     from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig
+    from fsenav.rl.imitation import ImitationConfig
     from fsenav.rl.train import TrainConfig, train
+
+    if args.imitation < 0:
+        raise FsenavError(f"--imitation must be >= 0, got {args.imitation}")
 
     default = GlobalEnvConfig.preset(args.preset, args.method).episodes
     episodes = EpisodeSourceConfig(
@@ -84,6 +95,7 @@ def _train(args: argparse.Namespace) -> int:
         checkpoint_every=args.checkpoint_every,
         device=args.device,
         progress=not args.no_progress,
+        imitation=ImitationConfig(decisions=args.imitation),
     )
     state = train(config, resume=args.resume)
     print(json.dumps({"out": str(args.out), "frames": state.frames_done, "updates": state.updates}))

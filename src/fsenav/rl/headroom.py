@@ -7,6 +7,7 @@ choosers and reports SR / SPL / frames of each:
 
 * ``top1``: always the best cost-utility frontier (FSE without the policy);
 * ``random``: a uniformly random valid frontier (what an untrained policy does, roughly);
+* ``policy``: a trained policy's choice (``--policy PATH``), to see where it lies between;
 * ``oracle``: the valid frontier with the shortest *true* geodesic distance to the goal. It
   reads the simulator's goal distance field, which no policy sees, so a learned chooser can
   approach it but not beat it by more than chance: ``oracle - top1`` bounds what the learned
@@ -18,7 +19,7 @@ from __future__ import annotations
 import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,8 +28,8 @@ from fsenav.core.geometry import episodic_to_world
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.rl.policy_io import decode_action
 
-Chooser = Literal["top1", "random", "oracle"]
-CHOOSERS: tuple[Chooser, ...] = ("top1", "random", "oracle")
+Chooser = Literal["top1", "random", "oracle", "policy"]
+CHOOSERS: tuple[Chooser, ...] = ("top1", "random", "oracle", "policy")
 
 
 @dataclass(frozen=True)
@@ -37,8 +38,11 @@ class HeadroomConfig:
 
     env: GlobalEnvConfig = field(default_factory=lambda: GlobalEnvConfig.preset("cpu"))
     """The global-policy env (its ``episodes`` say which houses; never val/test)."""
-    choosers: tuple[Chooser, ...] = CHOOSERS
+    choosers: tuple[Chooser, ...] = ("top1", "random", "oracle")
     """Choosers to run, each over every episode of the source."""
+    policy_checkpoint: str | None = None
+    """An exported ``fse`` / ``fse-no-frontier-map`` policy for the ``policy`` chooser (its
+    argmax over the valid frontiers), to set a trained policy beside the fixed choosers."""
     seed: int = 0
     """Seed of the random chooser and of the env resets."""
 
@@ -92,12 +96,14 @@ def candidate_goal_distances(env: GlobalPolicyEnv) -> NDArray[np.float64]:
     return out
 
 
-def _choose(chooser: Chooser, env: GlobalPolicyEnv, rng: np.random.Generator) -> int:
+def _choose(chooser: Chooser, env: GlobalPolicyEnv, rng: np.random.Generator, policy: Any) -> int:
     valid = np.flatnonzero(env.action_masks())
     if chooser == "top1":
         return int(valid[0])
     if chooser == "random":
         return int(rng.choice(valid))
+    if chooser == "policy":
+        return int(policy.action(env.agent.global_step_context()))
     distances = candidate_goal_distances(env)
     return int(np.argmin(distances)) if np.isfinite(distances).any() else int(valid[0])
 
@@ -118,6 +124,13 @@ def play_chooser(
     """
     if chooser not in CHOOSERS:
         raise ValueError(f"unknown chooser {chooser!r}; known: {', '.join(CHOOSERS)}")
+    policy = None
+    if chooser == "policy":
+        from fsenav.policy.learned import LearnedFrontierSelector
+
+        if config.policy_checkpoint is None:
+            raise ValueError("the policy chooser needs HeadroomConfig.policy_checkpoint")
+        policy = LearnedFrontierSelector(config.policy_checkpoint)
     own = env is None
     env = GlobalPolicyEnv(config.env) if env is None else env
     rng = np.random.default_rng(config.seed)
@@ -129,7 +142,7 @@ def play_chooser(
             done = False
             info: dict[str, object] = {}
             while not done:
-                action = _choose(chooser, env, rng)
+                action = _choose(chooser, env, rng, policy)
                 decisions += 1
                 not_top1 += int(action != int(np.flatnonzero(env.action_masks())[0]))
                 _, _, terminated, truncated, info = env.step(action)

@@ -3,7 +3,8 @@
 Stages, top to bottom: config (:class:`TrainConfig`, presets) -> seeding and output folders ->
 vectorised envs (``SubprocVecEnv`` of :class:`~fsenav.rl.global_env.GlobalPolicyEnv`, one per
 worker, under ``VecMonitor``) -> model (new, or resumed from ``OUT/checkpoints/latest.zip``) ->
-``learn`` with :class:`TrainingCallback` (frame budget, progress bar, ``charts/*`` scalars,
+an optional behaviour-cloning warm start (:mod:`fsenav.rl.imitation`) -> ``learn`` with
+:class:`TrainingCallback` (frame budget, progress bar, ``charts/*`` scalars,
 checkpoints every K updates) -> final checkpoint, fp16 export (``OUT/policy.pt``) and learning
 curves (``OUT/curves.png``).
 
@@ -20,6 +21,7 @@ Output folder::
     OUT/logs/run<k>/                     TensorBoard events and progress.csv
     OUT/policy.pt                        fp16 export for LearnedFrontierSelector & co.
     OUT/curves.png                       learning curves
+    OUT/imitation/                       oracle decisions and report of the warm start
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from fsenav.core.errors import FsenavError
 from fsenav.io.atomic import write_json_atomic
 from fsenav.rl.checkpoint import DEFAULT_MAX_MB, export_policy
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, make_global_env
+from fsenav.rl.imitation import ImitationConfig
 from fsenav.rl.networks import PolicyNetConfig
 from fsenav.rl.policy_io import Method
 
@@ -127,6 +130,8 @@ class TrainConfig:
     """The network."""
     ppo: PPOConfig = field(default_factory=PPOConfig)
     """PPO."""
+    imitation: ImitationConfig = field(default_factory=ImitationConfig)
+    """Behaviour-cloning warm start from the oracle chooser before PPO (off by default)."""
 
     @classmethod
     def from_preset(
@@ -323,6 +328,26 @@ def _check_resume(config: TrainConfig) -> TrainState:
     return TrainState.read(paths["state"])
 
 
+def _warm_start(model: Any, config: TrainConfig) -> None:
+    """Clone the oracle into the fresh model (:mod:`fsenav.rl.imitation`); prints its figures."""
+    from fsenav.rl.imitation import warm_start
+
+    report = warm_start(
+        model.policy,
+        config.env,
+        config.imitation,
+        config.ppo.gamma,
+        config.out / "imitation",
+        config.workers,
+        config.seed,
+    )
+    print(
+        f"imitation: {report.decisions} oracle decisions ({report.frames} frames); held-out "
+        f"accuracy {report.accuracy:.3f} vs always-top-1 {report.top1_accuracy:.3f}",
+        flush=True,
+    )
+
+
 def train(config: TrainConfig, resume: bool = False) -> TrainState:
     """Train (or continue) until ``config.frames`` frames; returns the final state."""
     from sb3_contrib import MaskablePPO
@@ -341,6 +366,9 @@ def train(config: TrainConfig, resume: bool = False) -> TrainState:
             model = MaskablePPO.load(str(paths["latest"]), env=venv, device=config.device)
         else:
             model = _new_model(config, venv)
+            if config.imitation.decisions > 0:
+                _warm_start(model, config)
+                save_checkpoint(model, config, state)
         log_dir = paths["logs"] / f"run{state.runs:03d}"
         model.set_logger(configure(str(log_dir), ["csv", "tensorboard"]))
         state.runs += 1

@@ -1,0 +1,83 @@
+"""The oracle warm start: decisions are labelled and stored faithfully; cloning fits them."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
+from fsenav.rl.imitation import (
+    DecisionSet,
+    ImitationConfig,
+    clone_policy,
+    collect_decisions,
+    collect_shards,
+)
+from fsenav.rl.train import TrainConfig, _new_model
+
+
+@pytest.fixture(scope="module")
+def decisions(debug_config: GlobalEnvConfig) -> DecisionSet:
+    return collect_decisions(debug_config, 24, oracle_prob=0.5, gamma=0.99, seed=0)
+
+
+def test_decisions_are_valid_and_round_trip(decisions: DecisionSet, tmp_path: Path) -> None:
+    """Every kept decision has >= 2 valid frontiers and a valid oracle label; the packed map
+    unpacks to the {0, 1} crop; a saved shard loads back identical."""
+    assert len(decisions) >= 24 and decisions.frames > 0
+    assert (decisions.mask.sum(axis=1) >= 2).all()
+    assert decisions.mask[np.arange(len(decisions)), decisions.label].all()
+    assert np.isfinite(decisions.returns).all()
+    obs = decisions.observations(np.arange(3))
+    assert obs["map"].shape[0] == 3 and set(np.unique(obs["map"])) <= {0.0, 1.0}
+    assert obs["map"].shape[-1] == decisions.map_width
+    decisions.save(tmp_path / "s.npz")
+    back = DecisionSet.load(tmp_path / "s.npz")
+    assert np.array_equal(back.map_bits, decisions.map_bits)
+    assert np.array_equal(back.label, decisions.label) and back.frames == decisions.frames
+
+
+def test_first_observation_matches_the_env(debug_config: GlobalEnvConfig) -> None:
+    """The first stored decision of a seeded collection is the env's observation after the
+    same seeded reset (when that state has two valid frontiers)."""
+    data = collect_decisions(debug_config, 1, oracle_prob=1.0, gamma=0.99, seed=4)
+    env = GlobalPolicyEnv(debug_config)
+    obs, _ = env.reset(seed=4)
+    mask = env.action_masks()
+    env.close()
+    if mask.sum() >= 2:
+        stored = data.observations(np.array([0]))
+        assert np.array_equal(stored["map"][0], obs["map"])
+        assert int(stored["goal"][0]) == int(obs["goal"])
+
+
+def test_cloning_fits_the_labels(debug_config: GlobalEnvConfig, decisions: DecisionSet) -> None:
+    """With enough epochs the actor reproduces the oracle's choices on the decisions it was
+    fitted to (they are few: it memorises them), well above the always-first-valid rule."""
+    cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
+    try:
+        model = _new_model(cfg, venv)
+        report = clone_policy(
+            model.policy, decisions, ImitationConfig(epochs=150, holdout=0.0, batch_size=32), 0
+        )
+    finally:
+        venv.close()
+    assert report.decisions == len(decisions)
+    first_valid = np.array([np.flatnonzero(m)[0] for m in decisions.mask])
+    assert report.train_accuracy >= 0.9
+    assert report.train_accuracy > float(np.mean(first_valid == decisions.label))
+
+
+def test_shards_on_disk_are_reused(debug_config: GlobalEnvConfig, tmp_path: Path) -> None:
+    """A second collection into the same folder loads the shard instead of playing again."""
+    cfg = ImitationConfig(decisions=4)
+    first = collect_shards(replace(debug_config), cfg, 0.99, tmp_path, workers=1, seed=1)
+    stamp = (tmp_path / "shard0.npz").stat().st_mtime_ns
+    again = collect_shards(debug_config, cfg, 0.99, tmp_path, workers=1, seed=1)
+    assert (tmp_path / "shard0.npz").stat().st_mtime_ns == stamp
+    assert np.array_equal(first.label, again.label)
