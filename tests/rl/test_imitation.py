@@ -81,3 +81,29 @@ def test_shards_on_disk_are_reused(debug_config: GlobalEnvConfig, tmp_path: Path
     again = collect_shards(debug_config, cfg, 0.99, tmp_path, workers=1, seed=1)
     assert (tmp_path / "shard0.npz").stat().st_mtime_ns == stamp
     assert np.array_equal(first.label, again.label)
+
+
+def test_training_with_a_warm_start_writes_its_report(tmp_path: Path) -> None:
+    """`train` with imitation clones first (report with both accuracies), then runs PPO to
+    the frame budget and exports; a resume does not collect again."""
+    import json
+
+    from fsenav.rl.train import train
+
+    cfg = TrainConfig.from_preset(
+        "fse",
+        "debug",
+        frames=40,
+        workers=1,
+        out_dir=str(tmp_path),
+        progress=False,
+        imitation=ImitationConfig(decisions=6, epochs=2),
+    )
+    state = train(cfg)
+    report = json.loads((tmp_path / "imitation" / "report.json").read_text())
+    assert report["decisions"] >= 6 and 0.0 <= report["accuracy"] <= 1.0
+    assert 0.0 <= report["top1_accuracy"] <= 1.0
+    assert state.frames_done >= 40 and (tmp_path / "policy.pt").is_file()
+    stamp = (tmp_path / "imitation" / "report.json").stat().st_mtime_ns
+    train(replace(cfg, frames=80), resume=True)
+    assert (tmp_path / "imitation" / "report.json").stat().st_mtime_ns == stamp

@@ -144,11 +144,16 @@ def collect_decisions(
     oracle_prob: float,
     gamma: float,
     seed: int,
+    progress: str | None = None,
 ) -> DecisionSet:
     """Play the training env until ``decisions`` labelled decisions are collected.
 
     Episodes run to their end even past the count (returns need the whole episode).
+    ``progress``: the label of a progress bar (None: no bar).
     """
+    from tqdm import tqdm
+
+    bar = tqdm(total=decisions, desc=progress, unit="decision", disable=progress is None)
     env = GlobalPolicyEnv(env_config)
     rng = np.random.default_rng(seed)
     rows: list[tuple[dict[str, Any], NDArray[np.bool_], int, float]] = []
@@ -174,9 +179,11 @@ def collect_decisions(
             for t in range(len(rewards) - 1, -1, -1):
                 discounted[t] = rewards[t] + gamma * discounted[t + 1]
             rows += [(o, m, label, float(discounted[t])) for o, m, label, t in kept]
+            bar.update(min(len(kept), decisions - bar.n))
             obs, _ = env.reset()
     finally:
         env.close()
+        bar.close()
     maps = np.stack([r[0]["map"] > 0.5 for r in rows])
     return DecisionSet(
         map_bits=np.packbits(maps, axis=-1),
@@ -190,12 +197,12 @@ def collect_decisions(
     )
 
 
-def _collect_shard(args: tuple[GlobalEnvConfig, int, float, float, int, str]) -> str:
+def _collect_shard(args: tuple[GlobalEnvConfig, int, float, float, int, str, str | None]) -> str:
     import torch
 
     torch.set_num_threads(1)
-    env_config, n, oracle_prob, gamma, seed, path = args
-    collect_decisions(env_config, n, oracle_prob, gamma, seed).save(Path(path))
+    env_config, n, oracle_prob, gamma, seed, path, label = args
+    collect_decisions(env_config, n, oracle_prob, gamma, seed, label).save(Path(path))
     return path
 
 
@@ -206,23 +213,32 @@ def collect_shards(
     folder: Path,
     workers: int,
     seed: int,
+    progress: bool = False,
 ) -> DecisionSet:
     """:func:`collect_decisions` in ``workers`` processes, one shard file each; shards already
     on disk are reused (so an interrupted collection resumes)."""
     folder.mkdir(parents=True, exist_ok=True)
     per = -(-config.decisions // workers)
     jobs = [
-        (env_config, per, config.oracle_prob, gamma, seed + 7919 * k, str(folder / f"shard{k}.npz"))
+        (
+            env_config,
+            per,
+            config.oracle_prob,
+            gamma,
+            seed + 7919 * k,
+            str(folder / f"shard{k}.npz"),
+            f"oracle decisions, worker {k}" if progress else None,
+        )
         for k in range(workers)
     ]
-    todo = [j for j in jobs if not Path(j[-1]).exists()]
+    todo = [j for j in jobs if not Path(j[5]).exists()]
     if len(todo) == 1 or workers == 1:
         for job in todo:
             _collect_shard(job)
     elif todo:
         with mp.get_context("forkserver").Pool(len(todo)) as pool:
             pool.map(_collect_shard, todo)
-    return DecisionSet.concatenate([DecisionSet.load(Path(j[-1])) for j in jobs])
+    return DecisionSet.concatenate([DecisionSet.load(Path(j[5])) for j in jobs])
 
 
 @dataclass(frozen=True)
@@ -314,11 +330,12 @@ def warm_start(
     folder: Path,
     workers: int,
     seed: int,
+    progress: bool = False,
 ) -> CloneReport:
     """Collect (or reuse) the oracle decisions in ``folder`` and clone them into ``policy``;
     writes ``folder/report.json``."""
     t0 = time.perf_counter()
-    data = collect_shards(env_config, config, gamma, folder, workers, seed)
+    data = collect_shards(env_config, config, gamma, folder, workers, seed, progress)
     collected_s = time.perf_counter() - t0
     report = clone_policy(policy, data, config, seed)
     write_json_atomic(

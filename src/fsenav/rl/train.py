@@ -340,6 +340,7 @@ def _warm_start(model: Any, config: TrainConfig) -> None:
         config.out / "imitation",
         config.workers,
         config.seed,
+        config.progress,
     )
     print(
         f"imitation: {report.decisions} oracle decisions ({report.frames} frames); held-out "
