@@ -36,6 +36,7 @@ from fsenav.core.categories import (
     map_channel,
 )
 from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
+from fsenav.core.grid import shift_cells
 from fsenav.core.habitat import FRAME_HEIGHT_PX, FRAME_WIDTH_PX, HFOV_DEG, MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.core.observations import ObservationSpec, check_observations
 from fsenav.frontier import FrontierConfig, extract_frontiers, frontier_candidates, score_frontiers
@@ -268,8 +269,7 @@ class NavAgent:
             if not self._is_excluded(f.candidate_ij)
         ]
         cands = frontier_candidates(scored, explored.shape, cfg.top_k, "cost_utility")
-        offset = np.asarray(self.mapper.local_offset_ij, np.int64)
-        self._cands_global_ij = np.where(cands.cells_ij >= 0, cands.cells_ij + offset, -1)
+        self._cands_global_ij = shift_cells(cands.cells_ij, self.mapper.local_offset_ij, +1)
         self._cands_mask = cands.mask.copy()
         self._context = GlobalStepContext(
             local_map=self.mapper.local_map,
@@ -381,7 +381,7 @@ class NavAgent:
     def _goal_mask(self, goal: LongTermGoal) -> NDArray[np.bool_]:
         n = self.config.mapper.local_size_cells
         mask = np.zeros((n, n), bool)
-        local = goal.cells_global_ij - np.asarray(self.mapper.local_offset_ij, np.int64)
+        local = shift_cells(goal.cells_global_ij, self.mapper.local_offset_ij, -1)
         inside = (local >= 0).all(axis=1) & (local < n).all(axis=1)
         mask[local[inside, 0], local[inside, 1]] = True
         return mask

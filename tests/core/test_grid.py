@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fsenav.core.grid import GridSpec, yaw_to_ij_direction
+from fsenav.core.grid import GridSpec, shift_cells, yaw_to_ij_direction
 
 
 def test_centred_grid_puts_point_in_centre_cell() -> None:
@@ -30,3 +30,13 @@ def test_cell_centre_round_trip(i: int, j: int) -> None:
     x, y = grid.ij_to_xy(i, j)
     assert grid.xy_to_ij(x, y) == (i, j)
     assert grid.xy_array_to_ij(np.array([[x, y]])).tolist() == [[i, j]]
+
+
+def test_shift_cells_round_trips_and_keeps_missing_rows() -> None:
+    """Global -> local -> global is the identity; a (-1, -1) "no cell" row stays (-1, -1)
+    both ways, even where the shifted value would be a valid cell."""
+    cells = np.array([[10, 20], [-1, -1], [3, 4]])
+    local = shift_cells(cells, (5, 2), -1)
+    assert local.tolist() == [[5, 18], [-1, -1], [-2, 2]]
+    assert shift_cells(local[[0, 1]], (5, 2), +1).tolist() == [[10, 20], [-1, -1]]
+    assert shift_cells(np.array([[-1, -1]]), (1, 1), +1).tolist() == [[-1, -1]]

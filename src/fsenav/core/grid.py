@@ -73,3 +73,18 @@ class GridSpec:
 def yaw_to_ij_direction(yaw_rad: float) -> tuple[float, float]:
     """Unit direction ``(di, dj)`` in cell space of a map-frame heading."""
     return math.sin(yaw_rad), math.cos(yaw_rad)
+
+
+def shift_cells(
+    cells_ij: NDArray[np.integer], offset_ij: tuple[int, int], sign: int
+) -> NDArray[np.int64]:
+    """(N, 2) cells moved by ``sign * offset_ij``; rows with a negative coordinate (-1 marks
+    "no cell") come out as ``(-1, -1)``, so only pass cells that lie on their own grid.
+
+    ``sign=-1`` takes global-map cells into a local window whose cell ``(0, 0)`` is global
+    cell ``offset_ij``; ``sign=+1`` takes local cells back to global ones.
+    """
+    cells = np.asarray(cells_ij, np.int64).reshape(-1, 2)
+    missing = (cells < 0).any(axis=1, keepdims=True)
+    moved = cells + sign * np.asarray(offset_ij, np.int64)
+    return np.where(missing, -1, moved)

@@ -40,7 +40,7 @@ from fsenav.core.categories import (
     category_id,
 )
 from fsenav.core.geometry import Pose2D
-from fsenav.core.grid import GridSpec
+from fsenav.core.grid import GridSpec, shift_cells
 from fsenav.viz.frames import save_png, semantic_legend
 from fsenav.viz.palette import category_lut
 from fsenav.viz.video import write_mp4
@@ -427,13 +427,10 @@ def draw_overlays(img: NDArray[np.uint8], agent: AgentLike, view: MapView) -> No
     grid = mapper.local_grid
     draw_trajectory(img, snap.trajectory_xy, grid, view)
     if snap.goal is not None:
-        local = np.asarray(snap.goal.cells_global_ij, np.int64) - np.asarray(
-            mapper.local_offset_ij, np.int64
-        )
+        local = shift_cells(snap.goal.cells_global_ij, mapper.local_offset_ij, -1)
         draw_goal(img, local, snap.goal.kind, view)
     if snap.goal is None or snap.goal.kind != "object":
-        cands = np.asarray(snap.candidates_global_ij, np.int64)
-        local = np.where(cands >= 0, cands - np.asarray(mapper.local_offset_ij, np.int64), -1)
+        local = shift_cells(snap.candidates_global_ij, mapper.local_offset_ij, -1)
         draw_candidates(img, local, snap.candidates_mask, view)
     if snap.plan is not None:
         draw_short_term_goal(img, snap.plan.short_term_goal_ij, view)
