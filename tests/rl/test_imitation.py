@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from fsenav.rl import imitation
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.rl.imitation import (
     DecisionSet,
@@ -21,8 +22,8 @@ from fsenav.rl.train import TrainConfig, _new_model
 
 
 @pytest.fixture(scope="module")
-def decisions(debug_config: GlobalEnvConfig) -> DecisionSet:
-    return collect_decisions(debug_config, 24, oracle_prob=0.5, gamma=0.99, seed=0)
+def decisions(fse_env: GlobalPolicyEnv) -> DecisionSet:
+    return collect_decisions(fse_env, 24, oracle_prob=0.5, gamma=0.99, seed=0)
 
 
 def test_decisions_are_valid_and_round_trip(decisions: DecisionSet, tmp_path: Path) -> None:
@@ -44,8 +45,8 @@ def test_decisions_are_valid_and_round_trip(decisions: DecisionSet, tmp_path: Pa
 def test_first_observation_matches_the_env(debug_config: GlobalEnvConfig) -> None:
     """The first stored decision of a seeded collection is the env's observation after the
     same seeded reset (when that state has two valid frontiers)."""
-    data = collect_decisions(debug_config, 1, oracle_prob=1.0, gamma=0.99, seed=4)
     env = GlobalPolicyEnv(debug_config)
+    data = collect_decisions(env, 1, oracle_prob=1.0, gamma=0.99, seed=4)
     obs, _ = env.reset(seed=4)
     mask = env.action_masks()
     env.close()
@@ -73,14 +74,22 @@ def test_cloning_fits_the_labels(debug_config: GlobalEnvConfig, decisions: Decis
     assert report.train_accuracy > float(np.mean(first_valid == decisions.label))
 
 
-def test_shards_on_disk_are_reused(debug_config: GlobalEnvConfig, tmp_path: Path) -> None:
-    """A second collection into the same folder loads the shard instead of playing again."""
-    cfg = ImitationConfig(decisions=4)
-    first = collect_shards(replace(debug_config), cfg, 0.99, tmp_path, workers=1, seed=1)
-    stamp = (tmp_path / "shard0.npz").stat().st_mtime_ns
+def test_shards_resume_where_the_collection_stopped(
+    debug_config: GlobalEnvConfig, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """7 decisions in shards of 3 give files of 3, 3 and 1 (two workers); after one shard is
+    lost only that one is played again, and the others are loaded untouched."""
+    monkeypatch.setattr(imitation, "SHARD_DECISIONS", 3)
+    cfg = ImitationConfig(decisions=7)
+    first = collect_shards(replace(debug_config), cfg, 0.99, tmp_path, workers=2, seed=1)
+    shards = sorted(tmp_path.glob("shard*.npz"))
+    assert [p.name for p in shards] == ["shard000.npz", "shard001.npz", "shard002.npz"]
+    assert len(first) >= 7
+    stamps = [p.stat().st_mtime_ns for p in shards]
+    shards[1].unlink()
     again = collect_shards(debug_config, cfg, 0.99, tmp_path, workers=1, seed=1)
-    assert (tmp_path / "shard0.npz").stat().st_mtime_ns == stamp
-    assert np.array_equal(first.label, again.label)
+    assert shards[0].stat().st_mtime_ns == stamps[0] and shards[2].stat().st_mtime_ns == stamps[2]
+    assert np.array_equal(first.label, again.label)  # the lost shard replays identically
 
 
 def test_training_with_a_warm_start_writes_its_report(tmp_path: Path) -> None:

@@ -16,7 +16,7 @@ returns, and reports held-out accuracy beside the "always top-1" rule's.
 
 Files (resumable: a worker's finished shard is reused)::
 
-    OUT/imitation/shard<k>.npz     decisions of worker k (map bits packed)
+    OUT/imitation/shard<k>.npz     the k-th 500 decisions (map bits packed)
     OUT/imitation/report.json      collection and cloning figures
 """
 
@@ -139,51 +139,39 @@ def oracle_action(env: GlobalPolicyEnv) -> int:
 
 
 def collect_decisions(
-    env_config: GlobalEnvConfig,
+    env: GlobalPolicyEnv,
     decisions: int,
     oracle_prob: float,
     gamma: float,
     seed: int,
-    progress: str | None = None,
 ) -> DecisionSet:
-    """Play the training env until ``decisions`` labelled decisions are collected.
-
-    Episodes run to their end even past the count (returns need the whole episode).
-    ``progress``: the label of a progress bar (None: no bar).
-    """
-    from tqdm import tqdm
-
-    bar = tqdm(total=decisions, desc=progress, unit="decision", disable=progress is None)
-    env = GlobalPolicyEnv(env_config)
+    """Play ``env`` from a reset with ``seed`` until ``decisions`` labelled decisions are
+    collected. Episodes run to their end even past the count (returns need the whole
+    episode)."""
     rng = np.random.default_rng(seed)
     rows: list[tuple[dict[str, Any], NDArray[np.bool_], int, float]] = []
     frames = 0
-    try:
-        obs, _ = env.reset(seed=seed)
-        while len(rows) < decisions:
-            kept: list[tuple[dict[str, Any], NDArray[np.bool_], int, int]] = []
-            rewards: list[float] = []
-            done = False
-            while not done:
-                mask = env.action_masks()
-                valid = np.flatnonzero(mask)
-                label = oracle_action(env)
-                if len(valid) >= 2:  # a single valid frontier teaches nothing
-                    kept.append((obs, mask, label, len(rewards)))
-                act = label if rng.random() < oracle_prob else int(rng.choice(valid))
-                obs, reward, terminated, truncated, info = env.step(act)
-                frames += int(info["frames"])
-                rewards.append(float(reward))
-                done = terminated or truncated
-            discounted = np.zeros(len(rewards) + 1)
-            for t in range(len(rewards) - 1, -1, -1):
-                discounted[t] = rewards[t] + gamma * discounted[t + 1]
-            rows += [(o, m, label, float(discounted[t])) for o, m, label, t in kept]
-            bar.update(min(len(kept), decisions - bar.n))
-            obs, _ = env.reset()
-    finally:
-        env.close()
-        bar.close()
+    obs, _ = env.reset(seed=seed)
+    while len(rows) < decisions:
+        kept: list[tuple[dict[str, Any], NDArray[np.bool_], int, int]] = []
+        rewards: list[float] = []
+        done = False
+        while not done:
+            mask = env.action_masks()
+            valid = np.flatnonzero(mask)
+            label = oracle_action(env)
+            if len(valid) >= 2:  # a single valid frontier teaches nothing
+                kept.append((obs, mask, label, len(rewards)))
+            act = label if rng.random() < oracle_prob else int(rng.choice(valid))
+            obs, reward, terminated, truncated, info = env.step(act)
+            frames += int(info["frames"])
+            rewards.append(float(reward))
+            done = terminated or truncated
+        discounted = np.zeros(len(rewards) + 1)
+        for t in range(len(rewards) - 1, -1, -1):
+            discounted[t] = rewards[t] + gamma * discounted[t + 1]
+        rows += [(o, m, label, float(discounted[t])) for o, m, label, t in kept]
+        obs, _ = env.reset()
     maps = np.stack([r[0]["map"] > 0.5 for r in rows])
     return DecisionSet(
         map_bits=np.packbits(maps, axis=-1),
@@ -197,13 +185,27 @@ def collect_decisions(
     )
 
 
-def _collect_shard(args: tuple[GlobalEnvConfig, int, float, float, int, str, str | None]) -> str:
+SHARD_DECISIONS = 500
+"""Decisions per shard file: the unit of resumption (~5-10 minutes of one worker)."""
+
+_worker_env: GlobalPolicyEnv | None = None
+
+
+def _init_worker(env_config: GlobalEnvConfig) -> None:
+    """Build one env per worker process (its houses are generated once, not per shard)."""
     import torch
 
+    global _worker_env
     torch.set_num_threads(1)
-    env_config, n, oracle_prob, gamma, seed, path, label = args
-    collect_decisions(env_config, n, oracle_prob, gamma, seed, label).save(Path(path))
-    return path
+    _worker_env = GlobalPolicyEnv(env_config)
+
+
+def _collect_shard(args: tuple[int, float, float, int, str]) -> int:
+    n, oracle_prob, gamma, seed, path = args
+    assert _worker_env is not None, "_init_worker was not called"
+    data = collect_decisions(_worker_env, n, oracle_prob, gamma, seed)
+    data.save(Path(path))
+    return len(data)
 
 
 def collect_shards(
@@ -215,30 +217,48 @@ def collect_shards(
     seed: int,
     progress: bool = False,
 ) -> DecisionSet:
-    """:func:`collect_decisions` in ``workers`` processes, one shard file each; shards already
-    on disk are reused (so an interrupted collection resumes)."""
+    """:func:`collect_decisions` in shards of :data:`SHARD_DECISIONS`, played by ``workers``
+    processes; shards already in ``folder`` are reused, so an interrupted collection resumes
+    where it stopped."""
+    global _worker_env
+    from tqdm import tqdm
+
     folder.mkdir(parents=True, exist_ok=True)
-    per = -(-config.decisions // workers)
-    jobs = [
-        (
-            env_config,
-            per,
-            config.oracle_prob,
-            gamma,
-            seed + 7919 * k,
-            str(folder / f"shard{k}.npz"),
-            f"oracle decisions, worker {k}" if progress else None,
-        )
-        for k in range(workers)
+    sizes = [SHARD_DECISIONS] * (config.decisions // SHARD_DECISIONS)
+    if config.decisions % SHARD_DECISIONS:
+        sizes.append(config.decisions % SHARD_DECISIONS)
+    paths = [folder / f"shard{k:03d}.npz" for k in range(len(sizes))]
+    todo = [
+        (n, config.oracle_prob, gamma, seed + 7919 * k, str(p))
+        for k, (n, p) in enumerate(zip(sizes, paths, strict=True))
+        if not p.exists()
     ]
-    todo = [j for j in jobs if not Path(j[5]).exists()]
-    if len(todo) == 1 or workers == 1:
-        for job in todo:
-            _collect_shard(job)
-    elif todo:
-        with mp.get_context("forkserver").Pool(len(todo)) as pool:
-            pool.map(_collect_shard, todo)
-    return DecisionSet.concatenate([DecisionSet.load(Path(j[5])) for j in jobs])
+    bar = tqdm(
+        total=config.decisions,
+        initial=config.decisions - sum(job[0] for job in todo),
+        unit="decision",
+        desc="oracle decisions",
+        disable=not progress,
+    )
+    try:
+        if todo and (workers == 1 or len(todo) == 1):
+            _init_worker(env_config)
+            try:
+                for job in todo:
+                    _collect_shard(job)
+                    bar.update(job[0])
+            finally:
+                assert _worker_env is not None
+                _worker_env.close()
+                _worker_env = None
+        elif todo:
+            ctx = mp.get_context("forkserver")
+            with ctx.Pool(min(workers, len(todo)), _init_worker, (env_config,)) as pool:
+                for job, _ in zip(todo, pool.imap(_collect_shard, todo), strict=True):
+                    bar.update(job[0])
+    finally:
+        bar.close()
+    return DecisionSet.concatenate([DecisionSet.load(p) for p in paths])
 
 
 @dataclass(frozen=True)
