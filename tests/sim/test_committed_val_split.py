@@ -1,4 +1,5 @@
-"""The committed val split (data/objectnav) matches the houses its manifest regenerates."""
+"""The committed val splits (data/objectnav, and data/objectnav-large for the large world)
+match the houses their manifests regenerate."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from fsenav.sim.episodes import (
 from fsenav.sim.navigability import NavGrid
 
 DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
+LARGE = Path(__file__).resolve().parents[2] / "data" / "objectnav-large"
 
 
 def test_split_has_ten_houses_and_two_hundred_balanced_episodes() -> None:
@@ -54,3 +56,21 @@ def test_regeneration_reproduces_the_committed_files(tmp_path: Path) -> None:
     committed = json.loads(gzip.decompress((DATASET / "val" / name).read_bytes()))
     assert fresh["episodes"] == committed["episodes"]
     np.testing.assert_equal(fresh["goals_by_category"], committed["goals_by_category"])
+
+
+def test_large_world_split_regenerates_its_large_houses(tmp_path: Path) -> None:
+    """The large world's val split says so in its manifest, holds 200 episodes over the same
+    val seeds, its first house regenerates with 8+ rooms, and the documented command gives the
+    committed episodes again."""
+    manifest = read_manifest(LARGE / "val")
+    assert manifest.world == "large"
+    assert sorted(manifest.scene_seeds.values()) == scene_seeds("val", 10, 0)
+    episodes = load_split(LARGE, "val")
+    assert len(episodes) == 200
+    scene = DatasetSceneLoader(LARGE, "val")("house_1000000")
+    assert len(scene.rooms) >= 8
+    generate_split("val", 1, 20, 0, tmp_path, world="large")
+    name = "content/house_1000000.json.gz"
+    fresh = json.loads(gzip.decompress((tmp_path / "val" / name).read_bytes()))
+    committed = json.loads(gzip.decompress((LARGE / "val" / name).read_bytes()))
+    assert fresh["episodes"] == committed["episodes"]
