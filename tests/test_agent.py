@@ -129,3 +129,29 @@ def test_reached_frontier_is_never_chosen_again(env: ObjectNavEnv) -> None:
     for k in range(after.num_valid):
         distance_cells = np.linalg.norm(np.asarray(after.goal_ij(k)) + offset - cell[0])
         assert distance_cells * 0.05 > 1.0
+
+
+def test_goal_is_excluded_when_reached_and_the_query_is_pure(env: ObjectNavEnv) -> None:
+    """The decision whose plan reaches a frontier goal excludes it at once; asking
+    ``needs_global_goal()`` (as the training env does) never changes what is excluded."""
+    agent = _frontier_agent()
+    obs, _ = env.reset(options={"episode_index": 0})
+    agent.reset(seed=0)
+    reached = 0
+    for _ in range(300):
+        agent.observe(obs)
+        before = agent._excluded.copy()
+        first = agent.needs_global_goal()
+        assert agent.needs_global_goal() == first
+        assert np.array_equal(before, agent._excluded)
+        action = agent.decide()
+        snap = agent.snapshot
+        goal = snap.goal
+        if snap.plan is not None and snap.plan.reached_goal and goal and goal.kind != "object":
+            i, j = goal.cells_global_ij[0]
+            assert agent._excluded[i, j]
+            reached += 1
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert reached >= 1

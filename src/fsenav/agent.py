@@ -397,10 +397,11 @@ class NavAgent:
         )
 
     def _needs_new_goal(self) -> bool:
+        """A pure query: no goal, an object goal (re-checked every step), the exploration goal
+        reached (it was excluded when reached, in :meth:`_decide`), or its time is up."""
         if self._goal is None or self._goal.kind == "object":
             return True
         if self._plan is not None and self._plan.reached_goal:
-            self._exclude(self._goal)
             return True
         return self._goal_age >= self.config.global_step_interval
 
@@ -416,6 +417,8 @@ class NavAgent:
                 break
             try:
                 self._plan = self._plan_towards(self._goal, pose)
+                if self._plan.reached_goal and self._goal.kind != "object":
+                    self._exclude(self._goal)  # never chosen again, whoever asks next
                 return self._plan.action
             except (GoalUnreachableError, EmptyGoalError):
                 # An unreachable object or frontier: explore elsewhere, else turn in place.
