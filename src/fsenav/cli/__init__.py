@@ -8,8 +8,11 @@ explicit table :data:`SUBCOMMANDS` is the only registry.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from fsenav.core.errors import FsenavError
 
@@ -48,6 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fsenav`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = _interrupt_on_sigterm()
     try:
         code: int = args.func(args)
     except FsenavError as err:
@@ -56,7 +60,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("fsenav: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return code
+
+
+def _interrupt_on_sigterm() -> Any:
+    """Treat SIGTERM (``kill``, ``pkill``, a job scheduler) like Ctrl-C, so that ``finally``
+    blocks and ``with`` pools run: worker processes are stopped with the command instead of
+    living on. Returns the previous handler (None off the main thread, where nothing is set)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, interrupt)
 
 
 def run() -> None:
