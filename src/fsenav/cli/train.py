@@ -42,7 +42,7 @@ def register(sub: SubParsers) -> None:
         type=int,
         default=0,
         metavar="N",
-        help="warm start: clone N oracle frontier decisions before PPO (0: pure PPO)",
+        help="fresh runs: first clone N oracle frontier decisions, then PPO (0: pure PPO)",
     )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
