@@ -44,16 +44,17 @@ def test_decisions_are_valid_and_round_trip(decisions: DecisionSet, tmp_path: Pa
 
 def test_first_observation_matches_the_env(debug_config: GlobalEnvConfig) -> None:
     """The first stored decision of a seeded collection is the env's observation after the
-    same seeded reset (when that state has two valid frontiers)."""
+    same seeded reset (this seed starts with two or more valid frontiers)."""
     env = GlobalPolicyEnv(debug_config)
     data = collect_decisions(env, 1, oracle_prob=1.0, gamma=0.99, seed=4)
     obs, _ = env.reset(seed=4)
     mask = env.action_masks()
     env.close()
-    if mask.sum() >= 2:
-        stored = data.observations(np.array([0]))
-        assert np.array_equal(stored["map"][0], obs["map"])
-        assert int(stored["goal"][0]) == int(obs["goal"])
+    assert mask.sum() >= 2
+    stored = data.observations(np.array([0]))
+    assert np.array_equal(stored["map"][0], obs["map"])
+    assert int(stored["goal"][0]) == int(obs["goal"])
+    assert data.mask[0].tolist() == mask.tolist()
 
 
 def test_cloning_fits_the_labels(debug_config: GlobalEnvConfig, decisions: DecisionSet) -> None:

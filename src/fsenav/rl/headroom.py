@@ -104,8 +104,16 @@ def _choose(chooser: Chooser, env: GlobalPolicyEnv, rng: np.random.Generator, po
         return int(rng.choice(valid))
     if chooser == "policy":
         return int(policy.action(env.agent.global_step_context()))
+    return oracle_action(env)
+
+
+def oracle_action(env: GlobalPolicyEnv) -> int:
+    """The valid frontier nearest the goal by true geodesic distance (the first valid action
+    if no candidate is on the navigable floor)."""
     distances = candidate_goal_distances(env)
-    return int(np.argmin(distances)) if np.isfinite(distances).any() else int(valid[0])
+    if np.isfinite(distances).any():
+        return int(np.argmin(distances))
+    return int(np.flatnonzero(env.action_masks())[0])
 
 
 def play_chooser(

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
-from fsenav.rl.headroom import candidate_goal_distances
+from fsenav.rl.headroom import oracle_action
 
 
 @dataclass(frozen=True)
@@ -89,53 +89,25 @@ class DecisionSet:
 
     def save(self, path: Path) -> None:
         with atomic_path(path, ".npz") as tmp:
-            np.savez_compressed(
-                tmp,
-                map_bits=self.map_bits,
-                map_width=self.map_width,
-                goal=self.goal,
-                orientation=self.orientation,
-                mask=self.mask,
-                label=self.label,
-                returns=self.returns,
-                frames=self.frames,
-            )
+            arrays = {k: getattr(self, k) for k in _ARRAY_FIELDS}
+            np.savez_compressed(tmp, map_width=self.map_width, frames=self.frames, **arrays)
 
     @classmethod
     def load(cls, path: Path) -> DecisionSet:
         with np.load(path) as z:
-            return cls(
-                map_bits=z["map_bits"],
-                map_width=int(z["map_width"]),
-                goal=z["goal"],
-                orientation=z["orientation"],
-                mask=z["mask"],
-                label=z["label"],
-                returns=z["returns"],
-                frames=int(z["frames"]),
-            )
+            arrays = {k: z[k] for k in _ARRAY_FIELDS}
+            return cls(map_width=int(z["map_width"]), frames=int(z["frames"]), **arrays)
 
     @classmethod
     def concatenate(cls, parts: list[DecisionSet]) -> DecisionSet:
-        return cls(
-            map_bits=np.concatenate([p.map_bits for p in parts]),
-            map_width=parts[0].map_width,
-            goal=np.concatenate([p.goal for p in parts]),
-            orientation=np.concatenate([p.orientation for p in parts]),
-            mask=np.concatenate([p.mask for p in parts]),
-            label=np.concatenate([p.label for p in parts]),
-            returns=np.concatenate([p.returns for p in parts]),
-            frames=sum(p.frames for p in parts),
-        )
+        arrays = {k: np.concatenate([getattr(p, k) for p in parts]) for k in _ARRAY_FIELDS}
+        frames = sum(p.frames for p in parts)
+        return cls(map_width=parts[0].map_width, frames=frames, **arrays)
 
 
-def oracle_action(env: GlobalPolicyEnv) -> int:
-    """The valid frontier nearest the goal by true geodesic distance (top-1 if none is
-    reachable)."""
-    distances = candidate_goal_distances(env)
-    if np.isfinite(distances).any():
-        return int(np.argmin(distances))
-    return int(np.flatnonzero(env.action_masks())[0])
+_ARRAY_FIELDS = ("map_bits", "goal", "orientation", "mask", "label", "returns")
+"""The per-decision arrays of :class:`DecisionSet` (what a shard file holds besides two
+scalars)."""
 
 
 def collect_decisions(
@@ -306,7 +278,10 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
                     loss, optimizer = -log_prob.mean(), actor
                 else:
                     target = torch.as_tensor(data.returns[idx], device=policy.device)
-                    values = policy.predict_values(obs).flatten()
+                    with torch.no_grad():  # only the critic's own layers learn here
+                        features = policy.extract_features(obs, policy.vf_features_extractor)
+                    latent = policy.mlp_extractor.forward_critic(features)
+                    values = policy.value_net(latent).flatten()
                     loss, optimizer = config.value_coef * ((values - target) ** 2).mean(), critic
                 optimizer.zero_grad()
                 loss.backward()
