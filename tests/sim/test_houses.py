@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from fsenav.core.categories import CATEGORIES, GOAL_CATEGORIES
-from fsenav.sim.houses import HouseConfig, UnknownWorldError, generate_house, world_config
+from fsenav.sim.houses import (
+    DAY_TYPES,
+    HouseConfig,
+    UnknownWorldError,
+    generate_house,
+    world_config,
+)
 from fsenav.sim.scene import STRUCTURE_INSTANCE_ID, ObjectInstance, Scene
 
 SEEDS = tuple(range(8))
@@ -230,5 +236,48 @@ def test_large_world_builds_bigger_houses_with_more_rooms() -> None:
         assert _footprint_area(big) > _footprint_area(small)
         assert _footprint_area(big) >= 0.85 * large.area_m2[0]  # walls take the rest
         assert {"bed", "toilet", "couch", "tv"} <= {o.category for o in big.objects}
-    with pytest.raises(UnknownWorldError, match="unknown world 'moon'; known: default, large"):
+    known = "default, large, zoned"
+    with pytest.raises(UnknownWorldError, match=f"unknown world 'moon'; known: {known}"):
         world_config("moon")
+
+
+def _joined_by_doors(rooms: set[int], scene: Scene) -> bool:
+    """True when the doors between ``rooms`` alone connect them all."""
+    start = min(rooms)
+    reached, todo = {start}, [start]
+    while todo:
+        a = todo.pop()
+        for d in scene.doors:
+            for u, v in ((d.room_a, d.room_b), (d.room_b, d.room_a)):
+                if u == a and v in rooms and v not in reached:
+                    reached.add(v)
+                    todo.append(v)
+    return reached == rooms
+
+
+def test_zoned_world_keeps_a_day_wing_and_a_night_wing() -> None:
+    """Zoned houses put couches and tvs in day-wing rooms and beds and toilets in night-wing
+    rooms; each wing is connected by its own doors and a single door joins the two (so what the
+    map has seen of one wing tells where the other lies). The plain large world mixes them."""
+    zoned, mixed = world_config("zoned"), 0
+    for seed in (0, 1, 2, 3):
+        scene = generate_house(seed, zoned)
+        types = {r.room_type for r in scene.rooms}
+        assert {"living_room", "kitchen", "bedroom", "bathroom", "hallway"} <= types
+        day = {r.room_id for r in scene.rooms if r.room_type in DAY_TYPES}
+        night = {r.room_id for r in scene.rooms} - day
+        assert 2 <= len(day) <= len(scene.rooms) // 2
+        for o in scene.objects:
+            if o.category in ("couch", "tv"):
+                assert o.room_id in day, (seed, o)
+            if o.category in ("bed", "toilet"):
+                assert o.room_id in night, (seed, o)
+        crossing = [d for d in scene.doors if (d.room_a in day) != (d.room_b in day)]
+        assert len(crossing) == 1
+        assert _joined_by_doors(day, scene) and _joined_by_doors(night, scene)
+        hall = next(r.room_id for r in scene.rooms if r.room_type == "hallway")
+        assert hall in (crossing[0].room_a, crossing[0].room_b)
+        plain = generate_house(seed, world_config("large"))
+        plain_day = {r.room_id for r in plain.rooms if r.room_type in DAY_TYPES}
+        mixed += sum((d.room_a in plain_day) != (d.room_b in plain_day) for d in plain.doors) > 1
+    assert mixed >= 2  # without zoning, day and night rooms interleave

@@ -26,7 +26,7 @@ def register(sub: SubParsers) -> None:
     parser.add_argument(
         "--episodes-per-scene", type=positive_int, default=6, help="episodes per house"
     )
-    parser.add_argument("--world", default="default", help="house generator: default, large")
+    parser.add_argument("--world", default="default", help="house generator: default, large, zoned")
     parser.add_argument(
         "--choosers",
         default="top1,random,oracle",

@@ -35,7 +35,9 @@ def register(sub: SubParsers) -> None:
         "--scenes", type=positive_int, default=40, help="houses generated when no --dataset"
     )
     parser.add_argument(
-        "--world", default="default", help="house generator when no --dataset: default, large"
+        "--world",
+        default="default",
+        help="house generator when no --dataset: default, large, zoned",
     )
     parser.add_argument(
         "--imitation",

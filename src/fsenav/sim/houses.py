@@ -12,9 +12,12 @@ Layout (world frame: x right, y up, z backwards; metres; floor at ``y = 0``):
    boundaries, :attr:`HouseConfig.wall_thickness_m` thick; a room is its cell shrunk by half a
    wall on every side (:class:`~fsenav.sim.scene.Room` holds that inner rectangle).
 3. Room types: living room (largest), kitchen, bedroom and bathroom always; further bedrooms,
-   bathrooms, dining room, office, hallway, storage by chance, matched to cells by size.
+   bathrooms, dining room, office, hallway, storage by chance, matched to cells by size. Zoned
+   worlds (:attr:`HouseConfig.zoned`) instead put a day wing at one end and a night wing with a
+   hallway at the other.
 4. Doorways: a random spanning tree over the graph of cells that share a wall long enough for a
-   door (bathrooms and storage preferably leaves), plus some extra doors. So all rooms connect.
+   door (bathrooms and storage preferably leaves; in zoned houses few doors between the wings,
+   through the hallway where it can), plus some extra doors. So all rooms connect.
 5. Structure mesh (instance id 0): per-room floor, ceiling and the four inner wall faces with
    the doorway openings cut out, door jambs, lintels and thresholds, and the outer walls.
 6. Furniture by room-type rules (:mod:`fsenav.sim.placement`), instance ids 1..N.
@@ -66,6 +69,11 @@ class HouseConfig:
     """Probability that a wall shared by two rooms off the spanning tree gets a door."""
     max_layout_tries: int = 100
     """Layouts drawn before giving up (one that fails a check is redrawn)."""
+    zoned: bool = False
+    """Zone the house as most homes are: a *day wing* (living room, kitchen, dining room,
+    office) at one end of the footprint and a *night wing* (bedrooms, bathrooms, entered from a
+    hallway) at the other, with few doors between them. Off by default: room types then go
+    by size alone and doors by a random spanning tree (see :func:`_zoned_room_types`)."""
     placement: PlacementConfig = field(default_factory=PlacementConfig)
     """Furnishing clearances and counts."""
 
@@ -73,10 +81,13 @@ class HouseConfig:
 WORLDS: dict[str, HouseConfig] = {
     "default": HouseConfig(),
     "large": HouseConfig(area_m2=(200.0, 400.0), rooms=(8, 16)),
+    "zoned": HouseConfig(area_m2=(200.0, 400.0), rooms=(8, 16), zoned=True),
 }
 """Named house generators ("worlds"). ``default`` made the committed val split; ``large``
 has bigger houses with more rooms, where the order in which rooms are explored decides more
-episodes within Habitat's 500 steps (RESULTS.md measures what that does to each method).
+episodes within Habitat's 500 steps (RESULTS.md measures what that does to each method);
+``zoned`` has the large world's sizes with day and night wings, so what the map has seen of
+one wing says where the other wing's objects are (the layout prior a learned policy can use).
 A dataset's manifest records its world, so its houses regenerate with the same settings."""
 
 
@@ -212,7 +223,9 @@ def make_layout(rng: np.random.Generator, cfg: HouseConfig) -> Layout:
         edges = _adjacency(cells, cfg)
         if not _connected(len(cells), [(a, b) for a, b, *_ in edges]):
             continue
-        types = _room_types(rng, cells, edges)
+        types = (
+            _zoned_room_types(rng, cells, edges) if cfg.zoned else _room_types(rng, cells, edges)
+        )
         doors = _doors(rng, cells, types, edges, cfg)
         rooms = tuple(
             Room(i, types[i], _inner(c, cfg)[:2], _inner(c, cfg)[2:]) for i, c in enumerate(cells)
@@ -382,6 +395,66 @@ def _room_types(rng: np.random.Generator, cells: list[Rect], edges: list[Edge]) 
     return out
 
 
+DAY_TYPES = ("living_room", "kitchen", "dining_room", "office", "storage")
+"""Room types of a zoned house's day wing; the night wing holds bedrooms, bathrooms, hallway."""
+_DAY_EXTRAS = ("dining_room", "office", "storage", "living_room", "office", "storage")
+
+
+def _zoned_room_types(rng: np.random.Generator, cells: list[Rect], edges: list[Edge]) -> list[str]:
+    """Room types for a zoned house: a day wing grown from one end, a night wing at the other.
+
+    The day wing starts at the cell farthest along a random direction of the footprint's long
+    axis and grows through wall-sharing neighbours (nearest that end first) to 35-50% of the
+    floor area or half the rooms, so it is contiguous. Its largest cell is the living room, the
+    kitchen the largest cell next to it, then come dining room, office, storage, a second
+    living room, then offices and storage rooms in turn. In the night wing the cell with the
+    most neighbours among those touching the day wing becomes the hallway (wings of four or
+    more cells), the smallest cells bathrooms (one per three rooms), the rest bedrooms.
+    """
+    n = len(cells)
+    area = np.array([(c[2] - c[0]) * (c[3] - c[1]) for c in cells])
+    centre = np.array([((c[0] + c[2]) / 2, (c[1] + c[3]) / 2) for c in cells])
+    span = centre.max(axis=0) - centre.min(axis=0)
+    axis = 0 if span[0] >= span[1] else 1
+    along = centre[:, axis] * (1.0 if rng.random() < 0.5 else -1.0)
+    neighbours: list[set[int]] = [set() for _ in range(n)]
+    for a, b, *_ in edges:
+        neighbours[a].add(b)
+        neighbours[b].add(a)
+    share = float(rng.uniform(0.35, 0.5))
+    day = {int(np.argmin(along))}
+    while (len(day) < 2 or area[list(day)].sum() < share * area.sum()) and len(day) < n // 2:
+        border = {j for i in day for j in neighbours[i]} - day
+        day.add(min(border, key=lambda j: along[j]))
+    out = [""] * n
+    day_cells = sorted(day, key=lambda i: -area[i])
+    living = day_cells[0]
+    out[living] = "living_room"
+    rest = day_cells[1:]
+    next_to_living = [i for i in rest if i in neighbours[living]]
+    kitchen = next_to_living[0] if next_to_living else rest[0]
+    out[kitchen] = "kitchen"
+    rest.remove(kitchen)
+    for k, i in enumerate(rest):
+        out[i] = _DAY_EXTRAS[k if k < len(_DAY_EXTRAS) else 4 + k % 2]
+    night = [i for i in range(n) if i not in day]
+    if len(night) >= 4:
+        gate = [i for i in night if neighbours[i] & day]
+        hall = max(gate, key=lambda i: (len(neighbours[i] - day), -area[i]))
+        out[hall] = "hallway"
+        night.remove(hall)
+    by_size = sorted(night, key=lambda i: area[i])
+    baths = max(1, round(len(night) / 3))
+    for k, i in enumerate(by_size):
+        out[i] = "bathroom" if k < baths else "bedroom"
+    return out
+
+
+def _crosses_wings(types: list[str], a: int, b: int) -> bool:
+    """True when a wall joins a zoned house's day wing to its night wing."""
+    return (types[a] in DAY_TYPES) != (types[b] in DAY_TYPES)
+
+
 _LEAF_TYPES = ("bathroom", "storage")
 
 
@@ -398,6 +471,8 @@ def _doors(
         w = float(rng.random())
         w += sum(1.5 for i in (a, b) if types[i] in _LEAF_TYPES)
         w -= sum(0.5 for i in (a, b) if types[i] in ("hallway", "living_room"))
+        if cfg.zoned and _crosses_wings(types, a, b):
+            w += 1.0 if "hallway" in (types[a], types[b]) else 3.0
         weight.append(w)
     parent = list(range(len(cells)))
 
@@ -414,7 +489,9 @@ def _doors(
             parent[ra] = rb
             chosen.append(edges[e])
         elif (
-            not any(types[i] in _LEAF_TYPES for i in (a, b)) and rng.random() < cfg.extra_door_prob
+            not any(types[i] in _LEAF_TYPES for i in (a, b))
+            and not (cfg.zoned and _crosses_wings(types, a, b))
+            and rng.random() < cfg.extra_door_prob
         ):
             chosen.append(edges[e])
     return tuple(_door_on(rng, e, cfg) for e in sorted(chosen))
