@@ -1,5 +1,5 @@
-"""The committed val splits (data/objectnav, and data/objectnav-large for the large world)
-match the houses their manifests regenerate."""
+"""The committed val splits (data/objectnav; data/objectnav-large and data/objectnav-zoned for
+the large and zoned worlds) match the houses their manifests regenerate."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from fsenav.sim.episode_generation import generate_split
 from fsenav.sim.episodes import (
@@ -20,6 +21,7 @@ from fsenav.sim.navigability import NavGrid
 
 DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
 LARGE = Path(__file__).resolve().parents[2] / "data" / "objectnav-large"
+ZONED = Path(__file__).resolve().parents[2] / "data" / "objectnav-zoned"
 
 
 def test_split_has_ten_houses_and_two_hundred_balanced_episodes() -> None:
@@ -58,19 +60,19 @@ def test_regeneration_reproduces_the_committed_files(tmp_path: Path) -> None:
     np.testing.assert_equal(fresh["goals_by_category"], committed["goals_by_category"])
 
 
-def test_large_world_split_regenerates_its_large_houses(tmp_path: Path) -> None:
-    """The large world's val split says so in its manifest, holds 200 episodes over the same
-    val seeds, its first house regenerates with 8+ rooms, and the documented command gives the
-    committed episodes again."""
-    manifest = read_manifest(LARGE / "val")
-    assert manifest.world == "large"
+@pytest.mark.parametrize(("folder", "world"), [(LARGE, "large"), (ZONED, "zoned")])
+def test_world_split_regenerates_its_houses(tmp_path: Path, folder: Path, world: str) -> None:
+    """A large or zoned world's val split says so in its manifest, holds 200 episodes over the
+    same val seeds, its first house regenerates with 8+ rooms, and the documented command gives the committed episodes again."""
+    manifest = read_manifest(folder / "val")
+    assert manifest.world == world
     assert sorted(manifest.scene_seeds.values()) == scene_seeds("val", 10, 0)
-    episodes = load_split(LARGE, "val")
+    episodes = load_split(folder, "val")
     assert len(episodes) == 200
-    scene = DatasetSceneLoader(LARGE, "val")("house_1000000")
+    scene = DatasetSceneLoader(folder, "val")("house_1000000")
     assert len(scene.rooms) >= 8
-    generate_split("val", 1, 20, 0, tmp_path, world="large")
+    generate_split("val", 1, 20, 0, tmp_path, world=world)
     name = "content/house_1000000.json.gz"
     fresh = json.loads(gzip.decompress((tmp_path / "val" / name).read_bytes()))
-    committed = json.loads(gzip.decompress((LARGE / "val" / name).read_bytes()))
+    committed = json.loads(gzip.decompress((folder / "val" / name).read_bytes()))
     assert fresh["episodes"] == committed["episodes"]
