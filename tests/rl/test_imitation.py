@@ -14,9 +14,11 @@ from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.rl.imitation import (
     DecisionSet,
     ImitationConfig,
+    choice_regret,
     clone_policy,
     collect_decisions,
     collect_shards,
+    soft_targets,
 )
 from fsenav.rl.train import TrainConfig, _new_model
 
@@ -40,6 +42,46 @@ def test_decisions_are_valid_and_round_trip(decisions: DecisionSet, tmp_path: Pa
     back = DecisionSet.load(tmp_path / "s.npz")
     assert np.array_equal(back.map_bits, decisions.map_bits)
     assert np.array_equal(back.label, decisions.label) and back.frames == decisions.frames
+    np.testing.assert_array_equal(back.distances, decisions.distances)
+
+
+def test_stored_distances_agree_with_the_oracle_label(decisions: DecisionSet) -> None:
+    """Each decision keeps its candidates' true goal distances: finite for valid on-floor
+    candidates, inf for invalid ones, and the oracle's label is the nearest of them."""
+    assert decisions.distances.shape == decisions.mask.shape
+    assert np.isinf(decisions.distances[~decisions.mask]).all()
+    finite = np.isfinite(decisions.distances).any(axis=1)
+    assert finite.mean() > 0.8
+    nearest = np.argmin(decisions.distances[finite], axis=1)
+    np.testing.assert_array_equal(nearest, decisions.label[finite])
+    assert (decisions.distances[np.isfinite(decisions.distances)] >= 0).all()
+
+
+def test_old_shards_without_distances_still_load(decisions: DecisionSet, tmp_path: Path) -> None:
+    """A shard written before distances were kept loads with nan distances, and then soft
+    targets fall back to the oracle's single choice and regret is unknown."""
+    arrays = {k: getattr(decisions, k) for k in imitation._ARRAY_FIELDS if k != "distances"}
+    np.savez(tmp_path / "old.npz", map_width=decisions.map_width, frames=3, **arrays)
+    old = DecisionSet.load(tmp_path / "old.npz")
+    assert np.isnan(old.distances).all() and old.frames == 3
+    targets = soft_targets(old.distances, old.mask, old.label, 1.0)
+    np.testing.assert_array_equal(targets.argmax(axis=1), old.label)
+    assert (targets.max(axis=1) == 1.0).all()
+    assert np.isnan(choice_regret(old.distances, old.mask, old.label)).all()
+
+
+def test_soft_targets_and_regret_by_hand() -> None:
+    """Candidates 2 m and 3 m from the goal (the others invalid) at T = 1 m share the target
+    as e^0 : e^-1; T = 0 is one-hot on the label; choosing the 3 m one regrets 1 m."""
+    d = np.array([[2.0, 3.0, np.inf, np.inf], [5.0, 4.0, 9.0, np.inf]])
+    mask = np.array([[True, True, False, False], [True, True, True, False]])
+    label = np.array([0, 1])
+    t = soft_targets(d, mask, label, 1.0)
+    np.testing.assert_allclose(t[0], [1 / (1 + np.e**-1), np.e**-1 / (1 + np.e**-1), 0, 0], 1e-6)
+    np.testing.assert_allclose(t.sum(axis=1), 1.0, 1e-6)
+    assert t[1, 1] > t[1, 0] > t[1, 2] > 0 and t[1, 3] == 0
+    np.testing.assert_array_equal(soft_targets(d, mask, label, 0.0), np.eye(4)[label])
+    np.testing.assert_allclose(choice_regret(d, mask, np.array([1, 2])), [1.0, 5.0])
 
 
 def test_first_observation_matches_the_env(debug_config: GlobalEnvConfig) -> None:
@@ -73,6 +115,33 @@ def test_cloning_fits_the_labels(debug_config: GlobalEnvConfig, decisions: Decis
     first_valid = np.array([np.flatnonzero(m)[0] for m in decisions.mask])
     assert report.train_accuracy >= 0.9
     assert report.train_accuracy > float(np.mean(first_valid == decisions.label))
+
+
+def test_soft_label_cloning_leaves_less_regret_than_the_first_valid_rule(
+    debug_config: GlobalEnvConfig, decisions: DecisionSet
+) -> None:
+    """Fitted to soft targets, the actor's choices on its own decisions leave less distance to
+    the goal than always taking the first valid frontier does."""
+    import torch
+
+    cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
+    try:
+        model = _new_model(cfg, venv)
+        icfg = ImitationConfig(epochs=150, holdout=0.0, batch_size=32, label_temperature_m=0.5)
+        report = clone_policy(model.policy, decisions, icfg, 0)
+        obs, _ = model.policy.obs_to_tensor(decisions.observations(np.arange(len(decisions))))
+        with torch.no_grad():
+            dist = model.policy.get_distribution(obs, action_masks=decisions.mask)
+        choice = dist.distribution.probs.argmax(dim=1).numpy()
+    finally:
+        venv.close()
+    first_valid = np.array([np.flatnonzero(m)[0] for m in decisions.mask])
+    first_regret = np.nanmean(choice_regret(decisions.distances, decisions.mask, first_valid))
+    policy_regret = np.nanmean(choice_regret(decisions.distances, decisions.mask, choice))
+    assert first_regret > 0.1
+    assert policy_regret < 0.5 * first_regret
+    assert np.isnan(report.regret_m)  # no held-out decisions to report on
 
 
 def test_shards_resume_where_the_collection_stopped(
@@ -113,6 +182,8 @@ def test_training_with_a_warm_start_writes_its_report(tmp_path: Path) -> None:
     report = json.loads((tmp_path / "imitation" / "report.json").read_text())
     assert report["decisions"] >= 6 and 0.0 <= report["accuracy"] <= 1.0
     assert 0.0 <= report["top1_accuracy"] <= 1.0
+    for key in ("regret_m", "top1_regret_m", "random_regret_m"):  # metres; NaN: not measurable
+        assert report[key] >= 0 or np.isnan(report[key]), key
     assert state.frames_done >= 40 and (tmp_path / "policy.pt").is_file()
     stamp = (tmp_path / "imitation" / "report.json").stat().st_mtime_ns
     train(replace(cfg, frames=80), resume=True)

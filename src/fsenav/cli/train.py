@@ -46,6 +46,14 @@ def register(sub: SubParsers) -> None:
         metavar="N",
         help="fresh runs: first clone N oracle frontier decisions, then PPO (0: pure PPO)",
     )
+    parser.add_argument(
+        "--imitation-temperature",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="clone soft targets softmax(-(d - d_min) / M) over the candidates' goal distances "
+        "in metres instead of the oracle's single choice (0: single choice)",
+    )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -76,6 +84,10 @@ def _train(args: argparse.Namespace) -> int:
 
     if args.imitation < 0:
         raise FsenavError(f"--imitation must be >= 0, got {args.imitation}")
+    if args.imitation_temperature < 0:
+        raise FsenavError(
+            f"--imitation-temperature must be >= 0 metres, got {args.imitation_temperature}"
+        )
 
     default = GlobalEnvConfig.preset(args.preset, args.method).episodes
     episodes = EpisodeSourceConfig(
@@ -97,7 +109,9 @@ def _train(args: argparse.Namespace) -> int:
         checkpoint_every=args.checkpoint_every,
         device=args.device,
         progress=not args.no_progress,
-        imitation=ImitationConfig(decisions=args.imitation),
+        imitation=ImitationConfig(
+            decisions=args.imitation, label_temperature_m=args.imitation_temperature
+        ),
     )
     state = train(config, resume=args.resume)
     print(json.dumps({"out": str(args.out), "frames": state.frames_done, "updates": state.updates}))

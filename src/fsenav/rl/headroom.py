@@ -107,10 +107,12 @@ def _choose(chooser: Chooser, env: GlobalPolicyEnv, rng: np.random.Generator, po
     return oracle_action(env)
 
 
-def oracle_action(env: GlobalPolicyEnv) -> int:
+def oracle_action(env: GlobalPolicyEnv, distances: NDArray[np.float64] | None = None) -> int:
     """The valid frontier nearest the goal by true geodesic distance (the first valid action
-    if no candidate is on the navigable floor)."""
-    distances = candidate_goal_distances(env)
+    if no candidate is on the navigable floor); ``distances`` saves recomputing
+    :func:`candidate_goal_distances`."""
+    if distances is None:
+        distances = candidate_goal_distances(env)
     if np.isfinite(distances).any():
         return int(np.argmin(distances))
     return int(np.flatnonzero(env.action_masks())[0])

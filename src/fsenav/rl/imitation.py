@@ -10,9 +10,12 @@ observation PPO sees (map crop, goal, heading), so at test time nothing changes.
 Stages: :func:`collect_decisions` plays the training env (behaviour: the oracle with
 probability ``oracle_prob``, else a random valid frontier, so that states off the oracle's path
 are labelled too, as in DAgger) and keeps every decision with two or more valid frontiers:
-observation, mask, the oracle's label and the discounted return that followed.
-:func:`clone_policy` then fits the actor by masked cross-entropy and the critic to those
-returns, and reports held-out accuracy beside the "always top-1" rule's.
+observation, mask, the oracle's label, every candidate's true distance to the goal and the
+discounted return that followed. :func:`clone_policy` then fits the actor by masked
+cross-entropy (to the oracle's label, or to soft targets that share the probability among
+near-equal candidates, :attr:`ImitationConfig.label_temperature_m`) and the critic to those
+returns, and reports on held-out decisions its accuracy and *regret* (metres its choice
+leaves between it and the goal beyond the best candidate) beside the top-1 rule's.
 
 Files (resumable: a worker's finished shard is reused)::
 
@@ -33,7 +36,7 @@ from numpy.typing import NDArray
 
 from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
-from fsenav.rl.headroom import oracle_action
+from fsenav.rl.headroom import candidate_goal_distances, oracle_action
 
 
 @dataclass(frozen=True)
@@ -56,6 +59,11 @@ class ImitationConfig:
     on its layers only; 0 skips it)."""
     holdout: float = 0.1
     """Fraction of decisions kept out of the fit to measure accuracy."""
+    label_temperature_m: float = 0.0
+    """0: the actor learns the oracle's single choice. > 0: it learns soft targets
+    ``softmax(-(d - d_min) / T)`` over the valid candidates' goal distances ``d`` (metres), so
+    two frontiers equally near the goal share the label and a far one gets almost none
+    (decisions collected without distances fall back to the single choice)."""
 
 
 @dataclass
@@ -72,6 +80,9 @@ class DecisionSet:
     """The oracle's action."""
     returns: NDArray[np.float32]
     """Discounted return from this decision on (gamma per global step)."""
+    distances: NDArray[np.float32]
+    """(N, A) true geodesic distance (m) from each candidate to the goal; ``inf`` for invalid
+    or off-floor candidates, ``nan`` throughout for decisions collected before it was kept."""
     frames: int = 0
     """Low-level frames played to collect them."""
 
@@ -95,7 +106,9 @@ class DecisionSet:
     @classmethod
     def load(cls, path: Path) -> DecisionSet:
         with np.load(path) as z:
-            arrays = {k: z[k] for k in _ARRAY_FIELDS}
+            arrays = {k: z[k] for k in _ARRAY_FIELDS if k in z.files}
+            if "distances" not in arrays:  # shards written before distances were kept
+                arrays["distances"] = np.full(z["mask"].shape, np.nan, np.float32)
             return cls(map_width=int(z["map_width"]), frames=int(z["frames"]), **arrays)
 
     @classmethod
@@ -105,9 +118,45 @@ class DecisionSet:
         return cls(map_width=parts[0].map_width, frames=frames, **arrays)
 
 
-_ARRAY_FIELDS = ("map_bits", "goal", "orientation", "mask", "label", "returns")
+_ARRAY_FIELDS = ("map_bits", "goal", "orientation", "mask", "label", "returns", "distances")
 """The per-decision arrays of :class:`DecisionSet` (what a shard file holds besides two
 scalars)."""
+
+
+_Row = tuple[dict[str, Any], NDArray[np.bool_], int, NDArray[np.float64]]
+"""One decision while its episode plays: observation, mask, oracle label, goal distances."""
+
+
+def soft_targets(
+    distances: NDArray[np.floating[Any]],
+    mask: NDArray[np.bool_],
+    label: NDArray[np.int64],
+    temperature_m: float,
+) -> NDArray[np.float32]:
+    """(N, A) target distributions: ``softmax(-(d - d_min) / T)`` over the valid candidates
+    with a finite distance; one-hot on ``label`` where no distance is known or ``T <= 0``."""
+    n, a = mask.shape
+    out = np.zeros((n, a), np.float32)
+    out[np.arange(n), label] = 1.0
+    if temperature_m <= 0:
+        return out
+    known = mask & np.isfinite(distances)
+    rows = known.any(axis=1)
+    d = np.where(known, distances, np.inf)[rows]
+    weight = np.exp(-(d - d.min(axis=1, keepdims=True)) / temperature_m)
+    out[rows] = (weight / weight.sum(axis=1, keepdims=True)).astype(np.float32)
+    return out
+
+
+def choice_regret(
+    distances: NDArray[np.floating[Any]], mask: NDArray[np.bool_], choice: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """(N,) metres between the chosen candidate's goal distance and the best valid one's;
+    ``nan`` where a valid candidate's distance is unknown (off the floor, or not recorded)."""
+    d = np.where(mask, distances, np.inf).astype(np.float64)
+    complete = np.isfinite(np.where(mask, distances, 0.0)).all(axis=1)
+    picked = d[np.arange(len(choice)), choice]
+    return np.where(complete, picked - d.min(axis=1), np.nan)
 
 
 def collect_decisions(
@@ -121,19 +170,20 @@ def collect_decisions(
     collected. Episodes run to their end even past the count (returns need the whole
     episode)."""
     rng = np.random.default_rng(seed)
-    rows: list[tuple[dict[str, Any], NDArray[np.bool_], int, float]] = []
+    rows: list[tuple[_Row, float]] = []
     frames = 0
     obs, _ = env.reset(seed=seed)
     while len(rows) < decisions:
-        kept: list[tuple[dict[str, Any], NDArray[np.bool_], int, int]] = []
+        kept: list[tuple[_Row, int]] = []
         rewards: list[float] = []
         done = False
         while not done:
             mask = env.action_masks()
             valid = np.flatnonzero(mask)
-            label = oracle_action(env)
+            distances = candidate_goal_distances(env)
+            label = oracle_action(env, distances)
             if len(valid) >= 2:  # a single valid frontier teaches nothing
-                kept.append((obs, mask, label, len(rewards)))
+                kept.append(((obs, mask, label, distances), len(rewards)))
             act = label if rng.random() < oracle_prob else int(rng.choice(valid))
             obs, reward, terminated, truncated, info = env.step(act)
             frames += int(info["frames"])
@@ -142,17 +192,18 @@ def collect_decisions(
         discounted = np.zeros(len(rewards) + 1)
         for t in range(len(rewards) - 1, -1, -1):
             discounted[t] = rewards[t] + gamma * discounted[t + 1]
-        rows += [(o, m, label, float(discounted[t])) for o, m, label, t in kept]
+        rows += [(row, float(discounted[t])) for row, t in kept]
         obs, _ = env.reset()
-    maps = np.stack([r[0]["map"] > 0.5 for r in rows])
+    maps = np.stack([r[0]["map"] > 0.5 for r, _ in rows])
     return DecisionSet(
         map_bits=np.packbits(maps, axis=-1),
         map_width=maps.shape[-1],
-        goal=np.array([int(r[0]["goal"]) for r in rows], np.int64),
-        orientation=np.array([int(r[0]["orientation"]) for r in rows], np.int64),
-        mask=np.stack([r[1] for r in rows]),
-        label=np.array([r[2] for r in rows], np.int64),
-        returns=np.array([r[3] for r in rows], np.float32),
+        goal=np.array([int(r[0]["goal"]) for r, _ in rows], np.int64),
+        orientation=np.array([int(r[0]["orientation"]) for r, _ in rows], np.int64),
+        mask=np.stack([r[1] for r, _ in rows]),
+        label=np.array([r[2] for r, _ in rows], np.int64),
+        returns=np.array([ret for _, ret in rows], np.float32),
+        distances=np.stack([r[3] for r, _ in rows]).astype(np.float32),
         frames=frames,
     )
 
@@ -246,6 +297,12 @@ class CloneReport:
     train_accuracy: float
     value_mse: float
     seconds: float
+    regret_m: float = float("nan")
+    """Held-out mean of :func:`choice_regret` for the policy's most likely action."""
+    top1_regret_m: float = float("nan")
+    """The same for always taking the top-1 frontier."""
+    random_regret_m: float = float("nan")
+    """The same, in expectation, for a uniformly random valid frontier."""
 
 
 def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: int) -> CloneReport:
@@ -257,6 +314,7 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
     order = rng.permutation(len(data))
     n_hold = max(1, round(config.holdout * len(data))) if config.holdout > 0 else 0
     hold, fit = order[:n_hold], order[n_hold:]
+    targets = soft_targets(data.distances, data.mask, data.label, config.label_temperature_m)
     policy.set_training_mode(True)
     # Actor first (features + policy head); the critic's returns (~1-10) would otherwise
     # swamp the shared features' gradients. Then the critic's own layers on those features.
@@ -272,10 +330,11 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
                 idx = fit[start : start + config.batch_size]
                 obs, _ = policy.obs_to_tensor(data.observations(idx))
                 if phase == "actor":
-                    actions = torch.as_tensor(data.label[idx], device=policy.device)
-                    masks = torch.as_tensor(data.mask[idx], device=policy.device)
-                    _, log_prob, _ = policy.evaluate_actions(obs, actions, action_masks=masks)
-                    loss, optimizer = -log_prob.mean(), actor
+                    target = torch.as_tensor(targets[idx], device=policy.device)
+                    dist = policy.get_distribution(obs, action_masks=data.mask[idx])
+                    log_probs = torch.log_softmax(dist.distribution.logits, dim=1)
+                    loss = -(target * log_probs.clamp(min=-1e4)).sum(dim=1).mean()
+                    optimizer = actor
                 else:
                     target = torch.as_tensor(data.returns[idx], device=policy.device)
                     with torch.no_grad():  # only the critic's own layers learn here
@@ -288,32 +347,41 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
                 optimizer.step()
     policy.set_training_mode(False)
 
-    def accuracy(idx: NDArray[np.int64]) -> tuple[float, float]:
-        if len(idx) == 0:
-            return float("nan"), float("nan")
-        hits, sq = 0, 0.0
+    def choices(idx: NDArray[np.int64]) -> tuple[NDArray[np.int64], float]:
+        """The policy's most likely actions on ``idx`` and its value MSE there."""
+        best, sq = [], 0.0
         with torch.no_grad():
             for start in range(0, len(idx), 256):
                 part = idx[start : start + 256]
                 obs, _ = policy.obs_to_tensor(data.observations(part))
                 dist = policy.get_distribution(obs, action_masks=data.mask[part])
-                best = dist.distribution.probs.argmax(dim=1).cpu().numpy()
-                hits += int((best == data.label[part]).sum())
+                best.append(dist.distribution.probs.argmax(dim=1).cpu().numpy())
                 values = policy.predict_values(obs).flatten().cpu().numpy()
                 sq += float(((values - data.returns[part]) ** 2).sum())
-        return hits / len(idx), sq / len(idx)
+        return np.concatenate(best) if best else np.zeros(0, np.int64), sq / max(len(idx), 1)
 
-    held, mse = accuracy(hold)
-    train_acc, _ = accuracy(fit[: max(len(hold), 256)])
-    top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask[hold]])
+    def mean(values: NDArray[Any]) -> float:
+        finite = values[np.isfinite(values)]
+        return float(finite.mean()) if len(finite) else float("nan")
+
+    held, mse = choices(hold)
+    train_part = fit[: max(len(hold), 256)]
+    trained, _ = choices(train_part)
+    mask, dist_h = data.mask[hold], data.distances[hold]
+    top1 = np.array([int(np.flatnonzero(m)[0]) for m in mask], np.int64)
+    per_action = [choice_regret(dist_h, mask, np.full(len(hold), a)) for a in range(mask.shape[1])]
+    random_regret = np.where(mask, np.stack(per_action, axis=1), 0.0).sum(1) / mask.sum(1)
     return CloneReport(
         decisions=len(data),
         frames=data.frames,
-        accuracy=held,
-        top1_accuracy=float(np.mean(top1 == data.label[hold])) if len(hold) else float("nan"),
-        train_accuracy=train_acc,
-        value_mse=mse,
+        accuracy=mean((held == data.label[hold]).astype(float)),
+        top1_accuracy=mean((top1 == data.label[hold]).astype(float)),
+        train_accuracy=mean((trained == data.label[train_part]).astype(float)),
+        value_mse=mse if len(hold) else float("nan"),
         seconds=time.perf_counter() - t0,
+        regret_m=mean(choice_regret(dist_h, mask, held)),
+        top1_regret_m=mean(choice_regret(dist_h, mask, top1)),
+        random_regret_m=mean(random_regret),
     )
 
 

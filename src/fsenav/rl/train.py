@@ -344,7 +344,9 @@ def _warm_start(model: Any, config: TrainConfig) -> None:
     )
     print(
         f"imitation: {report.decisions} oracle decisions ({report.frames} frames); held-out "
-        f"accuracy {report.accuracy:.3f} vs always-top-1 {report.top1_accuracy:.3f}",
+        f"accuracy {report.accuracy:.3f} vs always-top-1 {report.top1_accuracy:.3f}; regret "
+        f"{report.regret_m:.2f} m vs top-1 {report.top1_regret_m:.2f} m, random "
+        f"{report.random_regret_m:.2f} m",
         flush=True,
     )
 
