@@ -156,7 +156,8 @@ def choice_regret(
     d = np.where(mask, distances, np.inf).astype(np.float64)
     complete = np.isfinite(np.where(mask, distances, 0.0)).all(axis=1)
     picked = d[np.arange(len(choice)), choice]
-    return np.where(complete, picked - d.min(axis=1), np.nan)
+    with np.errstate(invalid="ignore"):  # inf - inf on incomplete rows, masked out below
+        return np.where(complete, picked - d.min(axis=1), np.nan)
 
 
 def collect_decisions(
