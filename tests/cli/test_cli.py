@@ -73,6 +73,21 @@ def test_view_of_an_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert {p.name for p in tmp_path.iterdir()} == {"house_map.png", "frames.png"}
 
 
+def test_view_of_a_zoned_house_and_an_unknown_world(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`view --scene-seed --world zoned` draws that world's house; an unknown world is a
+    one-line error."""
+    out = tmp_path / "z"
+    args = ["view", "--scene-seed", "3", "--world", "zoned", "--size", "64x48", "--out", str(out)]
+    assert main(args) == 0
+    assert (out / "house_map.png").stat().st_size > 10_000
+    capsys.readouterr()
+    assert main(["view", "--scene-seed", "3", "--world", "moon", "--out", str(tmp_path)]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "unknown world 'moon'" in err and "\n" not in err
+
+
 def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`eval` writes JSONL, summary and table; a second run skips the finished episodes."""
     args = [

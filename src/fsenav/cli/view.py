@@ -33,6 +33,9 @@ def register(sub: SubParsers) -> None:
     src.add_argument("--scene-seed", type=int, help="generate the house of this seed")
     src.add_argument("--scene", type=Path, help="a .glb scene (with its .semantic.json)")
     src.add_argument("--dataset", type=Path, help="dataset folder written by `dataset generate`")
+    parser.add_argument(
+        "--world", default="default", help="house generator of --scene-seed: default, large, zoned"
+    )
     parser.add_argument("--split", default="val", help="split of --dataset")
     parser.add_argument("--episode", type=int, default=0, help="episode index within the split")
     parser.add_argument("--size", type=resolution, default=(640, 480), help="frame WIDTHxHEIGHT")
@@ -43,9 +46,10 @@ def register(sub: SubParsers) -> None:
 def _view(args: argparse.Namespace) -> int:
     from fsenav.sim.episodes import DatasetSceneLoader, load_split
     from fsenav.sim.gltf_io import load_scene
-    from fsenav.sim.houses import generate_house
+    from fsenav.sim.houses import generate_house, world_config
     from fsenav.sim.navigability import NavGrid
 
+    world = world_config(args.world)  # an unknown world fails before anything is built
     episode: ObjectNavEpisode | None = None
     if args.dataset is not None:
         episodes = load_split(args.dataset, args.split)
@@ -58,7 +62,7 @@ def _view(args: argparse.Namespace) -> int:
     elif args.scene is not None:
         scene = load_scene(args.scene)
     else:
-        scene = generate_house(args.scene_seed)
+        scene = generate_house(args.scene_seed, world)
     grid = NavGrid.from_scene(scene)
     written = [
         _write_map(scene, grid, episode, args.out),
