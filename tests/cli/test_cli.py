@@ -73,6 +73,14 @@ def test_view_of_an_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert {p.name for p in tmp_path.iterdir()} == {"house_map.png", "frames.png"}
 
 
+def test_world_names_of_the_parsers_are_the_generator_worlds() -> None:
+    """The names the --world help lists are exactly the generator's worlds, in its order."""
+    from fsenav.cli.common import WORLD_NAMES
+    from fsenav.sim.houses import WORLDS
+
+    assert tuple(WORLDS) == WORLD_NAMES
+
+
 def test_view_of_a_zoned_house_and_an_unknown_world(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -277,13 +285,16 @@ def test_frame_sizes_parse_as_width_by_height() -> None:
 def test_headroom_prints_a_table_and_writes_json(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """`headroom` with one house and one episode prints the chooser table and writes it."""
+    """`headroom` with one house and one episode prints the chooser table and its run time,
+    and writes both."""
     out = tmp_path / "headroom.json"
     args = ["headroom", "--scenes", "1", "--episodes-per-scene", "1", "--choosers", "top1"]
     assert main([*args, "--processes", "1", "--out", str(out)]) == 0
-    assert "| top1 | 1 |" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "| top1 | 1 |" in printed and "min with 1 process(es)" in printed
     doc = json.loads(out.read_text())
     assert doc["world"] == "default" and doc["results"][0]["episodes"] == 1
+    assert doc["processes"] == 1 and doc["seconds"] > 0
 
 
 def _children(pid: int) -> list[int]:

@@ -3,9 +3,19 @@
 from __future__ import annotations
 
 import argparse
-from typing import TypeAlias
+from typing import Final, TypeAlias
 
 SubParsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
+
+WORLD_NAMES: Final[tuple[str, ...]] = ("default", "large", "zoned")
+"""The keys of :data:`fsenav.sim.houses.WORLDS`, spelled here so that building the parsers does
+not import the house generator (half a second); a test keeps the two equal."""
+
+
+def add_world_argument(parser: argparse.ArgumentParser, about: str = "house generator") -> None:
+    """``--world NAME`` (default ``default``); the command checks the name with
+    :func:`fsenav.sim.houses.world_config`, whose error lists the known ones."""
+    parser.add_argument("--world", default="default", help=f"{about}: {', '.join(WORLD_NAMES)}")
 
 
 def positive_int(text: str) -> int:

@@ -9,7 +9,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from fsenav.cli.common import SubParsers, positive_int
+from fsenav.cli.common import SubParsers, add_world_argument, positive_int
 
 
 def register(sub: SubParsers) -> None:
@@ -27,7 +27,7 @@ def register(sub: SubParsers) -> None:
     )
     gen.add_argument("--seed", type=int, default=0, help="block of house seeds within the split")
     gen.add_argument("--out", type=Path, required=True, help="dataset folder DIR")
-    gen.add_argument("--world", default="default", help="house generator: default, large, zoned")
+    add_world_argument(gen)
     gen.add_argument(
         "--save-glb",
         action="store_true",

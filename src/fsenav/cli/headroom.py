@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from dataclasses import asdict
 from pathlib import Path
 
-from fsenav.cli.common import SubParsers, positive_int
+from fsenav.cli.common import SubParsers, add_world_argument, positive_int
 
 
 def register(sub: SubParsers) -> None:
@@ -26,7 +27,7 @@ def register(sub: SubParsers) -> None:
     parser.add_argument(
         "--episodes-per-scene", type=positive_int, default=6, help="episodes per house"
     )
-    parser.add_argument("--world", default="default", help="house generator: default, large, zoned")
+    add_world_argument(parser)
     parser.add_argument(
         "--choosers",
         default="top1,random,oracle",
@@ -81,8 +82,11 @@ def _headroom(args: argparse.Namespace) -> int:
         seed=args.seed,
         policy_checkpoint=str(args.policy) if args.policy is not None else None,
     )
+    started = time.perf_counter()
     results = run_headroom(config, processes=args.processes)
+    seconds = time.perf_counter() - started
     print(format_table(results))
+    print(f"{seconds / 60:.1f} min with {args.processes} process(es)")
     if args.out is not None:
         doc = {
             "split": args.split,
@@ -90,6 +94,8 @@ def _headroom(args: argparse.Namespace) -> int:
             "scenes": args.scenes,
             "episodes_per_scene": args.episodes_per_scene,
             "seed": args.seed,
+            "processes": args.processes,
+            "seconds": seconds,
             "results": [asdict(r) for r in results],
         }
         write_json_atomic(args.out, doc)

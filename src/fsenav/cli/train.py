@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from fsenav.cli.common import SubParsers, positive_int
+from fsenav.cli.common import SubParsers, add_world_argument, positive_int
 from fsenav.core.errors import FsenavError
 
 
@@ -34,11 +34,7 @@ def register(sub: SubParsers) -> None:
     parser.add_argument(
         "--scenes", type=positive_int, default=40, help="houses generated when no --dataset"
     )
-    parser.add_argument(
-        "--world",
-        default="default",
-        help="house generator when no --dataset: default, large, zoned",
-    )
+    add_world_argument(parser, "house generator when no --dataset")
     parser.add_argument(
         "--imitation",
         type=int,

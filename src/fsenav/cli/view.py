@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from fsenav.cli.common import SubParsers, resolution
+from fsenav.cli.common import SubParsers, add_world_argument, resolution
 from fsenav.core.errors import FsenavError
 
 if TYPE_CHECKING:
@@ -33,9 +33,7 @@ def register(sub: SubParsers) -> None:
     src.add_argument("--scene-seed", type=int, help="generate the house of this seed")
     src.add_argument("--scene", type=Path, help="a .glb scene (with its .semantic.json)")
     src.add_argument("--dataset", type=Path, help="dataset folder written by `dataset generate`")
-    parser.add_argument(
-        "--world", default="default", help="house generator of --scene-seed: default, large, zoned"
-    )
+    add_world_argument(parser, "house generator of --scene-seed")
     parser.add_argument("--split", default="val", help="split of --dataset")
     parser.add_argument("--episode", type=int, default=0, help="episode index within the split")
     parser.add_argument("--size", type=resolution, default=(640, 480), help="frame WIDTHxHEIGHT")
