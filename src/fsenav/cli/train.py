@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from fsenav.cli.common import SubParsers, add_world_argument, positive_int
@@ -49,6 +50,12 @@ def register(sub: SubParsers) -> None:
         metavar="M",
         help="clone soft targets softmax(-(d - d_min) / M) over the candidates' goal distances "
         "in metres instead of the oracle's single choice (0: single choice)",
+    )
+    parser.add_argument(
+        "--candidate-context",
+        action="store_true",
+        help="fse only: score each frontier from the map around it (a head beside the paper's "
+        "network, fsenav.rl.candidate_context)",
     )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -109,6 +116,8 @@ def _train(args: argparse.Namespace) -> int:
             decisions=args.imitation, label_temperature_m=args.imitation_temperature
         ),
     )
+    if args.candidate_context:
+        config = replace(config, net=config.net.with_candidate_context())
     state = train(config, resume=args.resume)
     print(json.dumps({"out": str(args.out), "frames": state.frames_done, "updates": state.updates}))
     return 0

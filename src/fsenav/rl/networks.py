@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -47,6 +47,13 @@ class PolicyNetConfig:
     """Width of the goal-category and orientation embeddings."""
     shared_dims: tuple[int, ...] = (128, 64)
     """The two shared fully connected layers before the actor and critic heads."""
+    context_radii: tuple[int, ...] = ()
+    """Box half-widths (policy-input cells) of the candidate-context head
+    (:mod:`fsenav.rl.candidate_context`, not in the paper); empty: the paper's linear actor."""
+    context_hidden: tuple[int, ...] = (128, 64)
+    """Hidden layers of the candidate-context head's scoring MLP."""
+    num_candidates: int = 4
+    """Frontier candidates the candidate-context head scores (the env's frontier actions)."""
 
     def __post_init__(self) -> None:
         if len(self.conv_channels) != len(self.pool_before):
@@ -63,15 +70,38 @@ class PolicyNetConfig:
             return cls("debug", (4, 8, 8, 8, 4), feature_dim=32, shared_dims=(32, 16))
         raise FsenavError(f"unknown network preset {name!r}; known: paper, cpu, debug")
 
+    def with_candidate_context(self, radii: tuple[int, ...] = (2, 5, 12, 25)) -> PolicyNetConfig:
+        """This net with the candidate-context head (default radii: 0.4, 1, 2.4 and 5 m at the
+        ``cpu`` input's 20 cm cells)."""
+        return replace(self, context_radii=tuple(radii))
+
     @property
     def features_dim(self) -> int:
-        """Width of the extractor's output (the last shared layer)."""
-        return self.shared_dims[-1] if self.shared_dims else self.feature_dim + 2 * self.embed_dim
+        """Width of the extractor's output (the last shared layer, then the candidates' scores
+        when the candidate-context head is on)."""
+        trunk = self.shared_dims[-1] if self.shared_dims else self.feature_dim + 2 * self.embed_dim
+        return trunk + (self.num_candidates if self.context_radii else 0)
+
+    def policy_class(self) -> type[Any]:
+        """The SB3 policy class: MaskablePPO's multi-input actor-critic, or
+        :class:`~fsenav.rl.candidate_context.CandidateScoringPolicy` with the context head."""
+        if self.context_radii:
+            from fsenav.rl.candidate_context import CandidateScoringPolicy
+
+            return CandidateScoringPolicy
+        from sb3_contrib.common.maskable.policies import MaskableMultiInputActorCriticPolicy
+
+        return MaskableMultiInputActorCriticPolicy
 
     def policy_kwargs(self) -> dict[str, Any]:
-        """``policy_kwargs`` for MaskablePPO's ``MultiInputPolicy``."""
+        """``policy_kwargs`` for :meth:`policy_class`."""
+        extractor: type[BaseFeaturesExtractor] = MapFeaturesExtractor
+        if self.context_radii:
+            from fsenav.rl.candidate_context import CandidateContextExtractor
+
+            extractor = CandidateContextExtractor
         return {
-            "features_extractor_class": MapFeaturesExtractor,
+            "features_extractor_class": extractor,
             "features_extractor_kwargs": {"net": self},
             "net_arch": {"pi": [], "vf": []},
             "activation_fn": nn.ReLU,
@@ -107,6 +137,8 @@ class MapFeaturesExtractor(BaseFeaturesExtractor):
 
     def __init__(self, observation_space: spaces.Dict, net: PolicyNetConfig) -> None:
         super().__init__(observation_space, features_dim=net.features_dim)
+        if net.context_radii and type(self) is MapFeaturesExtractor:
+            raise FsenavError("a net with context_radii needs CandidateContextExtractor")
         map_space = observation_space["map"]
         goal_space, orient_space = observation_space["goal"], observation_space["orientation"]
         assert isinstance(map_space, spaces.Box) and map_space.shape is not None
@@ -146,10 +178,17 @@ def build_policy(
     net: PolicyNetConfig,
     device: str = "cpu",
 ) -> Any:
-    """A bare MaskablePPO actor-critic policy (for inference and benchmarks), in eval mode."""
-    from sb3_contrib.common.maskable.policies import MaskableMultiInputActorCriticPolicy
+    """A bare MaskablePPO actor-critic policy (for inference and benchmarks), in eval mode.
 
-    policy = MaskableMultiInputActorCriticPolicy(
+    Raises:
+        FsenavError: the candidate-context head on an action space that is not its candidates.
+    """
+    if net.context_radii and int(action_space.n) != net.num_candidates:
+        raise FsenavError(
+            f"the candidate-context head scores {net.num_candidates} frontiers; the action space "
+            f"has {action_space.n} actions (use it with --method fse)"
+        )
+    policy = net.policy_class()(
         observation_space, action_space, lambda _: 0.0, **net.policy_kwargs()
     )
     return policy.to(torch.device(device)).eval()

@@ -133,6 +133,13 @@ class TrainConfig:
     imitation: ImitationConfig = field(default_factory=ImitationConfig)
     """Behaviour-cloning warm start from the oracle chooser before PPO (off by default)."""
 
+    def __post_init__(self) -> None:
+        if self.net.context_radii and self.method != "fse":
+            raise TrainError(
+                f"the candidate-context head reads the frontier channels, which {self.method} "
+                "does not have; use it with --method fse"
+            )
+
     @classmethod
     def from_preset(
         cls, method: Method, preset: Preset, episodes: EpisodeSourceConfig | None = None, **kw: Any
@@ -218,7 +225,7 @@ def _new_model(config: TrainConfig, venv: Any) -> Any:
 
     ppo = config.ppo
     return MaskablePPO(
-        "MultiInputPolicy",
+        config.net.policy_class(),
         venv,
         learning_rate=ppo.learning_rate,
         n_steps=ppo.n_steps,
@@ -325,6 +332,9 @@ def _check_resume(config: TrainConfig) -> TrainState:
                 f"{paths['config']}: the run was {key} {saved.get(key)!r}, not "
                 f"{getattr(config, key)!r}; resume with the same --{key}"
             )
+    if bool(saved.get("net", {}).get("context_radii")) != bool(config.net.context_radii):
+        flag = "with" if saved["net"]["context_radii"] else "without"
+        raise TrainError(f"{paths['config']}: the run was made {flag} --candidate-context")
     return TrainState.read(paths["state"])
 
 
