@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from fsenav.cli.common import SubParsers, positive_int, resolution
+from fsenav.core.errors import FsenavError
 
 
 def register(sub: SubParsers) -> None:
@@ -32,6 +33,9 @@ def register(sub: SubParsers) -> None:
     policy.add_argument("--preset", default="cpu", choices=("cpu", "paper"), help="network preset")
     policy.add_argument("--method", default="fse", help="fse, semexp or fse-no-frontier-map")
     policy.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads")
+    policy.add_argument(
+        "--candidate-context", action="store_true", help="with the candidate-context head (fse)"
+    )
     policy.add_argument("--json", action="store_true", help="print one JSON object")
     policy.set_defaults(func=_bench_policy)
 
@@ -78,6 +82,10 @@ def _bench_policy(args: argparse.Namespace) -> int:
     env = GlobalEnvConfig.preset(args.preset, args.method)
     io = PolicyIOConfig(method=env.method, pool=env.pool, semexp_grid=env.semexp_grid)
     net = PolicyNetConfig.preset(args.preset)
+    if args.candidate_context:
+        if env.method != "fse":
+            raise FsenavError("--candidate-context needs --method fse")
+        net = net.with_candidate_context()
     result = benchmark_policy(net, io.observation_space(), io.action_space(), threads=args.threads)
     _print(dict(result), args.json)
     return 0

@@ -10,7 +10,10 @@ linear value head (``net_arch = dict(pi=[], vf=[])``).
 
 Presets (:meth:`PolicyNetConfig.preset`): ``paper`` (~16 M parameters at 24x240x240: the
 2048-d layer holds most of them), ``cpu`` (a narrower net for 120x120 inputs, ~0.4 M), and
-``debug`` (tests). :func:`benchmark_policy` times one decision.
+``debug`` (tests). Any preset can add the candidate-context head
+(:meth:`PolicyNetConfig.with_candidate_context`, :mod:`fsenav.rl.candidate_context`; not in the
+paper), which scores each frontier from the map around it. :func:`benchmark_policy` times one
+decision.
 """
 
 from __future__ import annotations
