@@ -16,8 +16,8 @@ and adds, for each candidate ``k``:
   it is drawn at all (a candidate outside the crop has no dot; its context is zero);
 * a **score**: a small MLP over that context, its product with the goal's one-hot (so each goal
   can weigh the same context differently, as the linear probe's goal-specific weights did), the
-  trunk's features and the goal embedding. The same MLP scores every candidate, so a candidate's
-  score does not depend on its channel index.
+  trunk's features and the goal embedding. The same MLP scores every candidate; its channel
+  index (the cost-utility rank) is one input among the others, not a separate output unit.
 
 The extractor returns ``[trunk features | 4 scores]``; :class:`CandidateScoringPolicy` makes the
 scores the actor's logits (its ``action_net`` takes the last 4 columns) and leaves the critic a
