@@ -144,6 +144,20 @@ def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str
         (["headroom", "--choosers", "top1,best"], "unknown chooser"),
         (
             [
+                "train",
+                "--method",
+                "semexp",
+                "--preset",
+                "debug",
+                "--candidate-context",
+                "--out",
+                "x",
+            ],
+            "frontier channels",
+        ),
+        (["bench", "policy", "--method", "semexp", "--candidate-context"], "needs --method fse"),
+        (
+            [
                 "dataset",
                 "generate",
                 "--split",

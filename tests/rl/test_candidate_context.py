@@ -22,7 +22,7 @@ from fsenav.rl.train import TrainConfig, TrainError
 
 IO = PolicyIOConfig(method="fse", local_size_cells=160, pool=4)
 """The debug preset's layout: 24 x 40 x 40 crops, 4 frontier actions."""
-NET = PolicyNetConfig.preset("debug").with_candidate_context((1, 3, 8))
+NET = PolicyNetConfig.preset("debug").with_context_radii((1, 3, 8))
 
 
 def test_box_counts_by_hand() -> None:
@@ -33,6 +33,16 @@ def test_box_counts_by_hand() -> None:
     out = box_context(maps, centres, (1, 2))
     counts = torch.expm1(out * torch.tensor([math.log1p(9), math.log1p(25)]))
     assert torch.allclose(counts[0], torch.tensor([[9.0, 9.0], [1.0, 4.0], [0.0, 1.0]]), atol=1e-4)
+
+
+def test_context_radii_are_metres_whatever_the_input_cell() -> None:
+    """The cpu input's 20 cm cells give the committed checkpoint's radii; the paper's 10 cm
+    cells twice as many cells for the same metres."""
+    cpu = PolicyNetConfig.preset("cpu")
+    assert cpu.with_candidate_context(0.2).context_radii == (2, 5, 12, 25)
+    assert cpu.with_candidate_context(0.1).context_radii == (4, 10, 24, 50)
+    with pytest.raises(FsenavError, match="input_cell_m"):
+        cpu.with_candidate_context(0.0)
 
 
 def test_candidate_cells_find_each_dot_and_flag_the_missing() -> None:
@@ -162,7 +172,7 @@ def test_training_with_the_head_clones_runs_ppo_and_resumes(tmp_path: Path) -> N
         progress=False,
         imitation=ImitationConfig(decisions=6, epochs=1),
     )
-    config = replace(base, net=base.net.with_candidate_context((1, 3, 8)))
+    config = replace(base, net=base.net.with_context_radii((1, 3, 8)))
     state = train(config)
     resumed = train(replace(config, frames=80), resume=True)
     assert resumed.frames_done >= 80 > state.frames_done

@@ -32,6 +32,9 @@ from torch import nn
 from fsenav.core.errors import FsenavError
 
 NetPreset = Literal["paper", "cpu", "debug"]
+CONTEXT_RADII_M: tuple[float, ...] = (0.4, 1.0, 2.4, 5.0)
+"""Box half-widths (m) of the candidate-context head: the candidate's own cell, a piece of
+furniture beside it, the room around it, the rooms beyond."""
 
 
 @dataclass(frozen=True)
@@ -73,9 +76,17 @@ class PolicyNetConfig:
             return cls("debug", (4, 8, 8, 8, 4), feature_dim=32, shared_dims=(32, 16))
         raise FsenavError(f"unknown network preset {name!r}; known: paper, cpu, debug")
 
-    def with_candidate_context(self, radii: tuple[int, ...] = (2, 5, 12, 25)) -> PolicyNetConfig:
-        """This net with the candidate-context head (default radii: 0.4, 1, 2.4 and 5 m at the
-        ``cpu`` input's 20 cm cells)."""
+    def with_candidate_context(self, input_cell_m: float = 0.2) -> PolicyNetConfig:
+        """This net with the candidate-context head, its boxes :data:`CONTEXT_RADII_M` wide
+        around each candidate for policy-input cells of ``input_cell_m`` (the mapper's cell
+        times the env's pool: 0.2 m for ``cpu``, 0.1 m for ``paper``)."""
+        if input_cell_m <= 0:
+            raise FsenavError(f"input_cell_m must be > 0, got {input_cell_m}")
+        radii = tuple(max(1, round(r / input_cell_m)) for r in CONTEXT_RADII_M)
+        return self.with_context_radii(radii)
+
+    def with_context_radii(self, radii: tuple[int, ...]) -> PolicyNetConfig:
+        """This net with the candidate-context head and box half-widths ``radii`` (cells)."""
         return replace(self, context_radii=tuple(radii))
 
     @property
