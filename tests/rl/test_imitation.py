@@ -188,3 +188,53 @@ def test_training_with_a_warm_start_writes_its_report(tmp_path: Path) -> None:
     stamp = (tmp_path / "imitation" / "report.json").stat().st_mtime_ns
     train(replace(cfg, frames=80), resume=True)
     assert (tmp_path / "imitation" / "report.json").stat().st_mtime_ns == stamp
+
+
+def test_decisions_command_scores_choosers_on_a_shard_range(
+    decisions: DecisionSet, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`fsenav decisions` on the second of two shards: top-1's and a random choice's match
+    rates and regrets computed by hand, and an exported policy scored as its own choices."""
+    import json
+
+    from fsenav.cli import main
+    from fsenav.rl.checkpoint import export_policy, load_policy
+    from fsenav.rl.imitation import policy_choices, random_choice_regret
+    from fsenav.rl.networks import PolicyNetConfig, build_policy
+
+    io = GlobalEnvConfig.preset("debug", "fse").io
+    half = len(decisions) // 2
+    for k, part in enumerate((np.arange(half), np.arange(half, len(decisions)))):
+        sub = DecisionSet(
+            map_bits=decisions.map_bits[part],
+            map_width=decisions.map_width,
+            goal=decisions.goal[part],
+            orientation=decisions.orientation[part],
+            mask=decisions.mask[part],
+            label=decisions.label[part],
+            returns=decisions.returns[part],
+            distances=decisions.distances[part],
+        )
+        sub.save(tmp_path / f"shard{k:03d}.npz")
+    net = PolicyNetConfig.preset("debug")
+    policy = build_policy(io.observation_space(), io.action_space(), net)
+    export_policy(policy, io, net, tmp_path / "p.pt")
+    args = ["decisions", "--shards", str(tmp_path), "--first-shard", "1", "--policy"]
+    assert main([*args, str(tmp_path / "p.pt"), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    second = np.arange(half, len(decisions))
+    mask, label, dist = decisions.mask[second], decisions.label[second], decisions.distances[second]
+    top1 = np.array([np.flatnonzero(m)[0] for m in mask])
+    assert doc["decisions"] == len(second)
+    assert doc["choosers"]["top1"]["accuracy"] == pytest.approx(np.mean(top1 == label))
+    top1_regret = np.nanmean(choice_regret(dist, mask, top1))
+    assert doc["choosers"]["top1"]["regret_m"] == pytest.approx(top1_regret)
+    assert doc["choosers"]["random"]["accuracy"] == pytest.approx(np.mean(1 / mask.sum(1)))
+    assert doc["choosers"]["random"]["regret_m"] == pytest.approx(
+        np.nanmean(random_choice_regret(dist, mask))
+    )
+    reloaded = DecisionSet.load(tmp_path / "shard001.npz")
+    exported = load_policy(tmp_path / "p.pt", ("fse",)).policy  # fp16 weights, as scored
+    own = policy_choices(exported, reloaded, np.arange(len(reloaded)))
+    mine = doc["choosers"][str(tmp_path / "p.pt")]["accuracy"]
+    assert mine == pytest.approx(np.mean(own == reloaded.label))

@@ -21,7 +21,18 @@ Register = Callable[["argparse._SubParsersAction[argparse.ArgumentParser]"], Non
 
 def _subcommands() -> list[Register]:
     # Imported here so `fsenav --help` stays fast and one broken module names itself.
-    from fsenav.cli import bench, dataset, demo, evaluate, headroom, report, seg, train, view
+    from fsenav.cli import (
+        bench,
+        dataset,
+        decisions,
+        demo,
+        evaluate,
+        headroom,
+        report,
+        seg,
+        train,
+        view,
+    )
 
     return [
         demo.register,
@@ -30,6 +41,7 @@ def _subcommands() -> list[Register]:
         evaluate.register,
         train.register,
         headroom.register,
+        decisions.register,
         report.register,
         bench.register,
         seg.register,

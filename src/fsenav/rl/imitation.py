@@ -160,6 +160,17 @@ def choice_regret(
         return np.where(complete, picked - d.min(axis=1), np.nan)
 
 
+def random_choice_regret(
+    distances: NDArray[np.floating[Any]], mask: NDArray[np.bool_]
+) -> NDArray[np.float64]:
+    """(N,) the expected :func:`choice_regret` of a uniformly random valid candidate."""
+    per_action = [
+        choice_regret(distances, mask, np.full(len(mask), a, np.int64))
+        for a in range(mask.shape[1])
+    ]
+    return np.where(mask, np.stack(per_action, axis=1), 0.0).sum(1) / mask.sum(1)
+
+
 def collect_decisions(
     env: GlobalPolicyEnv,
     decisions: int,
@@ -350,16 +361,14 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
 
     def choices(idx: NDArray[np.int64]) -> tuple[NDArray[np.int64], float]:
         """The policy's most likely actions on ``idx`` and its value MSE there."""
-        best, sq = [], 0.0
+        sq = 0.0
         with torch.no_grad():
             for start in range(0, len(idx), 256):
                 part = idx[start : start + 256]
                 obs, _ = policy.obs_to_tensor(data.observations(part))
-                dist = policy.get_distribution(obs, action_masks=data.mask[part])
-                best.append(dist.distribution.probs.argmax(dim=1).cpu().numpy())
                 values = policy.predict_values(obs).flatten().cpu().numpy()
                 sq += float(((values - data.returns[part]) ** 2).sum())
-        return np.concatenate(best) if best else np.zeros(0, np.int64), sq / max(len(idx), 1)
+        return policy_choices(policy, data, idx), sq / max(len(idx), 1)
 
     def mean(values: NDArray[Any]) -> float:
         finite = values[np.isfinite(values)]
@@ -370,8 +379,7 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
     trained, _ = choices(train_part)
     mask, dist_h = data.mask[hold], data.distances[hold]
     top1 = np.array([int(np.flatnonzero(m)[0]) for m in mask], np.int64)
-    per_action = [choice_regret(dist_h, mask, np.full(len(hold), a)) for a in range(mask.shape[1])]
-    random_regret = np.where(mask, np.stack(per_action, axis=1), 0.0).sum(1) / mask.sum(1)
+    random_regret = random_choice_regret(dist_h, mask)
     return CloneReport(
         decisions=len(data),
         frames=data.frames,
@@ -384,6 +392,45 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
         top1_regret_m=mean(choice_regret(dist_h, mask, top1)),
         random_regret_m=mean(random_regret),
     )
+
+
+def policy_choices(policy: Any, data: DecisionSet, index: NDArray[np.int64]) -> NDArray[np.int64]:
+    """(len(index),) an SB3 maskable ``policy``'s most likely valid action on those decisions."""
+    import torch
+
+    best = []
+    with torch.no_grad():
+        for start in range(0, len(index), 256):
+            part = index[start : start + 256]
+            obs, _ = policy.obs_to_tensor(data.observations(part))
+            dist = policy.get_distribution(obs, action_masks=data.mask[part])
+            best.append(dist.distribution.probs.argmax(dim=1).cpu().numpy())
+    return np.concatenate(best).astype(np.int64) if best else np.zeros(0, np.int64)
+
+
+def score_choices(
+    data: DecisionSet, index: NDArray[np.int64], choice: NDArray[np.int64]
+) -> tuple[float, float]:
+    """How often ``choice`` on decisions ``index`` is the oracle's, and its mean
+    :func:`choice_regret` in metres (``nan`` where no distances were recorded)."""
+    regret = choice_regret(data.distances[index], data.mask[index], choice)
+    finite = regret[np.isfinite(regret)]
+    accuracy = float(np.mean(choice == data.label[index])) if len(index) else float("nan")
+    return accuracy, float(finite.mean()) if len(finite) else float("nan")
+
+
+def load_shards(folder: Path, first: int = 0, last: int | None = None) -> DecisionSet:
+    """Shards ``first..last`` (inclusive, by their order in ``folder``) of a collection.
+
+    Raises:
+        FsenavError: no shard in that range.
+    """
+    from fsenav.core.errors import FsenavError
+
+    paths = sorted(folder.glob("shard*.npz"))[first : None if last is None else last + 1]
+    if not paths:
+        raise FsenavError(f"{folder}: no decision shards (shard*.npz) in range {first}..{last}")
+    return DecisionSet.concatenate([DecisionSet.load(p) for p in paths])
 
 
 def warm_start(

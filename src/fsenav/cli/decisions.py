@@ -1,0 +1,70 @@
+"""``fsenav decisions``: score frontier choosers on collected oracle decisions.
+
+Cloning reports its held-out figures on a random tenth of the decisions it was given, whose
+episodes it has also fitted; this command scores any exported policies, the top-1 rule and a
+random choice on a chosen range of shards (e.g. shards a policy never saw), so such figures
+come from a command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from fsenav.cli.common import SubParsers
+from fsenav.core.errors import FsenavError
+
+
+def register(sub: SubParsers) -> None:
+    parser = sub.add_parser(
+        "decisions",
+        help="score exported policies, top-1 and random on collected oracle decisions",
+        description="Matches with the oracle and regret (metres beyond the best valid "
+        "candidate's goal distance) on the shards FIRST..LAST of OUT/imitation.",
+    )
+    parser.add_argument("--shards", type=Path, required=True, help="a run's imitation folder")
+    parser.add_argument("--first-shard", type=int, default=0, help="first shard (by order)")
+    parser.add_argument("--last-shard", type=int, help="last shard, inclusive (default: all)")
+    parser.add_argument("--policy", type=Path, nargs="*", default=[], help="exported policies")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=_score)
+
+
+def _score(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from fsenav.rl.checkpoint import load_policy
+    from fsenav.rl.imitation import (
+        load_shards,
+        policy_choices,
+        random_choice_regret,
+        score_choices,
+    )
+
+    if args.first_shard < 0 or (args.last_shard is not None and args.last_shard < args.first_shard):
+        raise FsenavError(f"bad shard range {args.first_shard}..{args.last_shard}")
+    data = load_shards(args.shards, args.first_shard, args.last_shard)
+    index = np.arange(len(data))
+    top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask], np.int64)
+    rows = {"top1": score_choices(data, index, top1)}
+    random_regret = random_choice_regret(data.distances, data.mask)
+    finite = random_regret[np.isfinite(random_regret)]
+    chance = float(np.mean(1.0 / data.mask.sum(1)))  # the label is always valid
+    rows["random"] = (chance, float(finite.mean()) if len(finite) else float("nan"))
+    for path in args.policy:
+        policy = load_policy(path, ("fse", "fse-no-frontier-map")).policy
+        rows[str(path)] = score_choices(data, index, policy_choices(policy, data, index))
+    result = {
+        "decisions": len(data),
+        "shards": [args.first_shard, args.last_shard],
+        "choosers": {k: {"accuracy": a, "regret_m": r} for k, (a, r) in rows.items()},
+    }
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"{len(data)} decisions, shards {args.first_shard}..{args.last_shard or 'last'}")
+    print("| chooser | matches the oracle | regret (m) |\n|---|---|---|")
+    for name, (accuracy, regret) in rows.items():
+        print(f"| {name} | {accuracy:.3f} | {regret:.2f} |")
+    return 0
