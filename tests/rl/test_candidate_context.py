@@ -15,6 +15,7 @@ from fsenav.core.categories import GOAL_CATEGORIES, category_id, map_channel
 from fsenav.core.errors import FsenavError
 from fsenav.rl.candidate_context import CandidateScoringPolicy, box_context, candidate_cells
 from fsenav.rl.checkpoint import export_policy, load_policy
+from fsenav.rl.global_env import GlobalEnvConfig
 from fsenav.rl.imitation import DecisionSet, ImitationConfig, clone_policy
 from fsenav.rl.networks import PolicyNetConfig, build_policy
 from fsenav.rl.policy_io import PolicyIOConfig
@@ -39,8 +40,9 @@ def test_context_radii_are_metres_whatever_the_input_cell() -> None:
     """The cpu input's 20 cm cells give the committed checkpoint's radii; the paper's 10 cm
     cells twice as many cells for the same metres."""
     cpu = PolicyNetConfig.preset("cpu")
-    assert cpu.with_candidate_context(0.2).context_radii == (2, 5, 12, 25)
-    assert cpu.with_candidate_context(0.1).context_radii == (4, 10, 24, 50)
+    cpu_cell, paper_cell = (GlobalEnvConfig.preset(p).input_cell_m for p in ("cpu", "paper"))
+    assert cpu.with_candidate_context(cpu_cell).context_radii == (2, 5, 12, 25)
+    assert cpu.with_candidate_context(paper_cell).context_radii == (4, 10, 24, 50)
     with pytest.raises(FsenavError, match="input_cell_m"):
         cpu.with_candidate_context(0.0)
 

@@ -85,7 +85,7 @@ def _bench_policy(args: argparse.Namespace) -> int:
     if args.candidate_context:
         if env.method != "fse":
             raise FsenavError("--candidate-context needs --method fse")
-        net = net.with_candidate_context(env.mapper.cell_m * env.pool)
+        net = net.with_candidate_context(env.input_cell_m)
     result = benchmark_policy(net, io.observation_space(), io.action_space(), threads=args.threads)
     _print(dict(result), args.json)
     return 0

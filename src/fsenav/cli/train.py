@@ -117,8 +117,8 @@ def _train(args: argparse.Namespace) -> int:
         ),
     )
     if args.candidate_context:
-        cell_m = config.env.mapper.cell_m * config.env.pool
-        config = replace(config, net=config.net.with_candidate_context(cell_m))
+        net = config.net.with_candidate_context(config.env.input_cell_m)
+        config = replace(config, net=net)
     state = train(config, resume=args.resume)
     print(json.dumps({"out": str(args.out), "frames": state.frames_done, "updates": state.updates}))
     return 0

@@ -106,6 +106,11 @@ class GlobalEnvConfig:
         raise FsenavError(f"unknown env preset {name!r}; known: paper, cpu, debug")
 
     @property
+    def input_cell_m(self) -> float:
+        """Edge of one cell of the policy's ``map`` input: the mapper's cell times ``pool``."""
+        return self.mapper.cell_m * self.pool
+
+    @property
     def io(self) -> PolicyIOConfig:
         """The observation/action layout of this env."""
         return PolicyIOConfig.for_mapper(self.method, self.mapper, self.pool, self.semexp_grid)
