@@ -205,16 +205,7 @@ def test_decisions_command_scores_choosers_on_a_shard_range(
     io = GlobalEnvConfig.preset("debug", "fse").io
     half = len(decisions) // 2
     for k, part in enumerate((np.arange(half), np.arange(half, len(decisions)))):
-        sub = DecisionSet(
-            map_bits=decisions.map_bits[part],
-            map_width=decisions.map_width,
-            goal=decisions.goal[part],
-            orientation=decisions.orientation[part],
-            mask=decisions.mask[part],
-            label=decisions.label[part],
-            returns=decisions.returns[part],
-            distances=decisions.distances[part],
-        )
+        sub = decisions.subset(part)
         sub.save(tmp_path / f"shard{k:03d}.npz")
     net = PolicyNetConfig.preset("debug")
     policy = build_policy(io.observation_space(), io.action_space(), net)

@@ -111,6 +111,11 @@ class DecisionSet:
                 arrays["distances"] = np.full(z["mask"].shape, np.nan, np.float32)
             return cls(map_width=int(z["map_width"]), frames=int(z["frames"]), **arrays)
 
+    def subset(self, index: NDArray[np.int64]) -> DecisionSet:
+        """Decisions ``index`` (frames are not split: the subset keeps none)."""
+        arrays = {k: getattr(self, k)[index] for k in _ARRAY_FIELDS}
+        return DecisionSet(map_width=self.map_width, **arrays)
+
     @classmethod
     def concatenate(cls, parts: list[DecisionSet]) -> DecisionSet:
         arrays = {k: np.concatenate([getattr(p, k) for p in parts]) for k in _ARRAY_FIELDS}
@@ -359,8 +364,8 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
                 optimizer.step()
     policy.set_training_mode(False)
 
-    def choices(idx: NDArray[np.int64]) -> tuple[NDArray[np.int64], float]:
-        """The policy's most likely actions on ``idx`` and its value MSE there."""
+    def value_mse(idx: NDArray[np.int64]) -> float:
+        """The critic's squared error against the observed returns on ``idx``."""
         sq = 0.0
         with torch.no_grad():
             for start in range(0, len(idx), 256):
@@ -368,29 +373,26 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
                 obs, _ = policy.obs_to_tensor(data.observations(part))
                 values = policy.predict_values(obs).flatten().cpu().numpy()
                 sq += float(((values - data.returns[part]) ** 2).sum())
-        return policy_choices(policy, data, idx), sq / max(len(idx), 1)
+        return sq / len(idx) if len(idx) else float("nan")
 
-    def mean(values: NDArray[Any]) -> float:
-        finite = values[np.isfinite(values)]
-        return float(finite.mean()) if len(finite) else float("nan")
-
-    held, mse = choices(hold)
     train_part = fit[: max(len(hold), 256)]
-    trained, _ = choices(train_part)
-    mask, dist_h = data.mask[hold], data.distances[hold]
-    top1 = np.array([int(np.flatnonzero(m)[0]) for m in mask], np.int64)
-    random_regret = random_choice_regret(dist_h, mask)
+    held_accuracy, held_regret = score_choices(data, hold, policy_choices(policy, data, hold))
+    top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask[hold]], np.int64)
+    top1_accuracy, top1_regret = score_choices(data, hold, top1)
+    train_accuracy, _ = score_choices(data, train_part, policy_choices(policy, data, train_part))
+    random_regret = random_choice_regret(data.distances[hold], data.mask[hold])
+    finite = random_regret[np.isfinite(random_regret)]
     return CloneReport(
         decisions=len(data),
         frames=data.frames,
-        accuracy=mean((held == data.label[hold]).astype(float)),
-        top1_accuracy=mean((top1 == data.label[hold]).astype(float)),
-        train_accuracy=mean((trained == data.label[train_part]).astype(float)),
-        value_mse=mse if len(hold) else float("nan"),
+        accuracy=held_accuracy,
+        top1_accuracy=top1_accuracy,
+        train_accuracy=train_accuracy,
+        value_mse=value_mse(hold),
         seconds=time.perf_counter() - t0,
-        regret_m=mean(choice_regret(dist_h, mask, held)),
-        top1_regret_m=mean(choice_regret(dist_h, mask, top1)),
-        random_regret_m=mean(random_regret),
+        regret_m=held_regret,
+        top1_regret_m=top1_regret,
+        random_regret_m=float(finite.mean()) if len(finite) else float("nan"),
     )
 
 
