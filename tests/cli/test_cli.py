@@ -142,6 +142,17 @@ def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str
         (["headroom", "--split", "val"], "evaluation only"),
         (["headroom", "--world", "moon"], "unknown world 'moon'"),
         (["headroom", "--choosers", "top1,best"], "unknown chooser"),
+        (["headroom", "--method", "semexp", "--choosers", "top1"], "no top1 chooser"),
+        (
+            [
+                "headroom",
+                "--method",
+                "semexp",
+                "--policy",
+                str(DATASET.parents[1] / "src" / "fsenav" / "rl" / "weights" / "fse.pt"),
+            ],
+            "holds a 'fse' policy, expected semexp",
+        ),
         (
             [
                 "train",

@@ -4,6 +4,7 @@ geodesic distances; each chooser's run adds up."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -16,8 +17,10 @@ from fsenav.rl.headroom import (
     candidate_goal_distances,
     format_table,
     global_cell_to_world,
+    oracle_action,
     play_chooser,
 )
+from fsenav.rl.policy_io import decode_action, raw_action_mask
 
 
 def test_agent_cell_maps_back_to_its_world_position(fse_env: GlobalPolicyEnv) -> None:
@@ -106,3 +109,41 @@ def test_policy_chooser_plays_an_exported_policy(
     assert result.episodes == len(env.sim.episodes) and 0.0 <= result.success <= 1.0
     with pytest.raises(ValueError, match="policy_checkpoint"):
         play_chooser("policy", HeadroomConfig(env=debug_config))
+
+
+@pytest.fixture(scope="module")
+def semexp_env() -> Iterator[GlobalPolicyEnv]:
+    env = GlobalPolicyEnv(GlobalEnvConfig.preset("debug", "semexp"))
+    yield env
+    env.close()
+
+
+def test_semexp_oracle_reads_each_valid_block_centre(semexp_env: GlobalPolicyEnv) -> None:
+    """On SemExp's goal grid every valid block gets the goal field's value at its centre
+    (inf off the floor), invalid blocks inf, and the oracle takes the nearest block: after
+    walking to it for one global step the agent is nearer the goal than before."""
+    semexp_env.reset(seed=1)
+    context = semexp_env.agent.global_step_context()
+    mask = raw_action_mask(context, semexp_env.io)
+    distances = candidate_goal_distances(semexp_env)
+    assert distances.shape == (semexp_env.io.num_actions,)
+    assert np.isinf(distances[~mask]).all()
+    field = semexp_env.sim.goal_distance_field
+    on_floor = np.flatnonzero(mask & np.isfinite(distances))
+    assert len(on_floor) >= 3
+    for a in on_floor[:: max(1, len(on_floor) // 5)]:
+        goal = decode_action(int(a), context, semexp_env.io)
+        assert goal is not None and goal.kind == "sample"
+        i, j = goal.cells_global_ij[0]
+        assert distances[a] == pytest.approx(field.at(*global_cell_to_world(semexp_env, i, j)))
+    action = oracle_action(semexp_env, distances)
+    assert distances[action] == distances[on_floor].min()
+    before = field.at(*semexp_env.sim.agent_state.position[[0, 2]])
+    _, _, _, _, info = semexp_env.step(action)
+    assert info["distance_to_goal"] < before
+
+
+def test_top1_has_no_meaning_on_the_goal_grid(semexp_env: GlobalPolicyEnv) -> None:
+    config = HeadroomConfig(env=semexp_env.config)
+    with pytest.raises(ValueError, match="ranked frontier actions"):
+        play_chooser("top1", config, env=semexp_env)

@@ -229,3 +229,30 @@ def test_decisions_command_scores_choosers_on_a_shard_range(
     own = policy_choices(exported, reloaded, np.arange(len(reloaded)))
     mine = doc["choosers"][str(tmp_path / "p.pt")]["accuracy"]
     assert mine == pytest.approx(np.mean(own == reloaded.label))
+
+
+def test_semexp_decisions_are_labelled_on_its_goal_grid() -> None:
+    """SemExp's oracle labels the valid block nearest the goal; cloned on those decisions its
+    actor fits them (memorised: few decisions), and the top-1 figures, meaningless on an
+    unranked grid, are left out (nan)."""
+    config = GlobalEnvConfig.preset("debug", "semexp")
+    env = GlobalPolicyEnv(config)
+    try:
+        data = collect_decisions(env, 12, oracle_prob=0.5, gamma=0.99, seed=3)
+    finally:
+        env.close()
+    assert data.mask.shape[1] == config.io.num_actions == config.semexp_grid**2
+    assert data.mask[np.arange(len(data)), data.label].all()
+    finite = np.isfinite(data.distances).any(axis=1)
+    assert finite.mean() > 0.8
+    np.testing.assert_array_equal(np.argmin(data.distances[finite], axis=1), data.label[finite])
+    cfg = TrainConfig.from_preset("semexp", "debug", workers=1, progress=False)
+    venv = DummyVecEnv([lambda: GlobalPolicyEnv(config)])
+    try:
+        model = _new_model(cfg, venv)
+        icfg = ImitationConfig(epochs=150, holdout=0.25, batch_size=32)
+        report = clone_policy(model.policy, data, icfg, 0, ranked=False)
+    finally:
+        venv.close()
+    assert np.isnan(report.top1_accuracy) and np.isnan(report.top1_regret_m)
+    assert report.train_accuracy >= 0.8

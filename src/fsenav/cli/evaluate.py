@@ -35,7 +35,8 @@ def register(sub: SubParsers) -> None:
     parser.add_argument(
         "--checkpoint",
         type=Path,
-        help="policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one)",
+        help="policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one "
+        "of the dataset's world)",
     )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.set_defaults(func=_eval)
@@ -43,10 +44,7 @@ def register(sub: SubParsers) -> None:
 
 def _eval(args: argparse.Namespace) -> int:
     from fsenav.eval.methods import LEARNED, default_segmenter, learned_selector
-    from fsenav.eval.runner import EvalConfig, run_evaluation
-
-    if args.method in LEARNED:  # fail here, in one line, not in every worker
-        learned_selector(args.method, args.checkpoint)
+    from fsenav.eval.runner import EvalConfig, resolve_checkpoint, resolve_split, run_evaluation
 
     config = EvalConfig(
         method=args.method,
@@ -60,6 +58,11 @@ def _eval(args: argparse.Namespace) -> int:
         seed=args.seed,
         checkpoint=args.checkpoint,
     )
+    if args.method in LEARNED:  # fail here, in one line, not in every worker
+        dataset_dir, split = resolve_split(args.split, args.dataset_dir)
+        checkpoint = resolve_checkpoint(config, dataset_dir, split)
+        learned_selector(args.method, checkpoint)
+        print(f"{args.method}: policy {checkpoint}", flush=True)
     summary = run_evaluation(config)
     keys = ("method", "episodes", "success", "spl", "soft_spl", "distance_to_goal")
     print(json.dumps({k: summary[k] for k in keys}))

@@ -7,6 +7,7 @@ import json
 import time
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 from fsenav.cli.common import SubParsers, add_world_argument, positive_int
 
@@ -29,9 +30,15 @@ def register(sub: SubParsers) -> None:
     )
     add_world_argument(parser)
     parser.add_argument(
+        "--method",
+        choices=("fse", "semexp"),
+        default="fse",
+        help="action space: fse's top-4 frontiers, or semexp's goal grid (no top1 there)",
+    )
+    parser.add_argument(
         "--choosers",
-        default="top1,random,oracle",
-        help="comma-separated: top1,random,oracle (policy: added by --policy)",
+        help="comma-separated: top1,random,oracle (default: all three; random,oracle for "
+        "semexp; policy: added by --policy)",
     )
     parser.add_argument(
         "--policy", type=Path, metavar="PT", help="exported policy for the 'policy' chooser"
@@ -45,7 +52,12 @@ def register(sub: SubParsers) -> None:
 def _headroom(args: argparse.Namespace) -> int:
     from fsenav.core.errors import FsenavError
     from fsenav.io.atomic import write_json_atomic
-    from fsenav.rl.global_env import FORBIDDEN_SPLITS, EpisodeSourceConfig, TrainSplitError
+    from fsenav.rl.global_env import (
+        FORBIDDEN_SPLITS,
+        EpisodeSourceConfig,
+        GlobalEnvConfig,
+        TrainSplitError,
+    )
     from fsenav.rl.headroom import (
         CHOOSERS,
         HeadroomConfig,
@@ -55,16 +67,21 @@ def _headroom(args: argparse.Namespace) -> int:
     )
     from fsenav.sim.houses import world_config
 
-    choosers = tuple(c.strip() for c in args.choosers.split(",") if c.strip())
+    semexp = args.method == "semexp"
+    names = args.choosers or ("random,oracle" if semexp else "top1,random,oracle")
+    choosers: tuple[Any, ...] = tuple(c.strip() for c in names.split(",") if c.strip())
     unknown = [c for c in choosers if c not in CHOOSERS]
     if unknown or not choosers:
         raise FsenavError(f"unknown chooser(s) {unknown}; known: {', '.join(CHOOSERS)}")
+    if semexp and "top1" in choosers:
+        raise FsenavError("--method semexp has no top1 chooser (its goal grid is not ranked)")
     if "policy" in choosers and args.policy is None:
         raise FsenavError("the 'policy' chooser needs --policy PATH (an exported policy.pt)")
     if args.policy is not None:
         from fsenav.rl.checkpoint import load_policy
 
-        load_policy(args.policy, ("fse", "fse-no-frontier-map"))  # fail early, one line
+        methods = ("semexp",) if semexp else ("fse", "fse-no-frontier-map")
+        load_policy(args.policy, methods)  # fail early, one line
         if "policy" not in choosers:
             choosers = (*choosers, "policy")
     world_config(args.world)  # an unknown world fails before any house is built
@@ -77,7 +94,7 @@ def _headroom(args: argparse.Namespace) -> int:
     if args.split in FORBIDDEN_SPLITS:
         raise TrainSplitError(f"the {args.split!r} split is for evaluation only; use tune or train")
     config = HeadroomConfig(
-        env=headroom_env(source),
+        env=headroom_env(source, GlobalEnvConfig.preset("cpu", args.method)),
         choosers=choosers,
         seed=args.seed,
         policy_checkpoint=str(args.policy) if args.policy is not None else None,
@@ -91,6 +108,7 @@ def _headroom(args: argparse.Namespace) -> int:
         doc = {
             "split": args.split,
             "world": args.world,
+            "method": args.method,
             "scenes": args.scenes,
             "episodes_per_scene": args.episodes_per_scene,
             "seed": args.seed,

@@ -46,14 +46,32 @@ LEARNED: dict[str, Path] = {
     "semexp": WEIGHTS_DIR / "semexp.pt",
     "fse-no-frontier-map": WEIGHTS_DIR / "fse-no-frontier-map.pt",
 }
-"""Learned methods (:mod:`fsenav.policy.learned`) and their default checkpoints."""
+"""Learned methods (:mod:`fsenav.policy.learned`) and their default checkpoints (the
+default world's)."""
+
+LEARNED_BY_WORLD: dict[tuple[str, str], Path] = {
+    ("fse", "large"): WEIGHTS_DIR / "fse-large-bc.pt",
+    ("fse", "zoned"): WEIGHTS_DIR / "fse-zoned-ctx.pt",
+}
+"""Checkpoints trained in another world (:data:`fsenav.sim.houses.WORLDS`): the default of
+a learned method on a dataset of that world, where there is one."""
+
+
+def default_checkpoint(method: str, world: str = "default") -> Path:
+    """The committed checkpoint ``fsenav eval --method METHOD`` uses on a dataset of ``world``:
+    the one trained in that world if there is one, else the default world's."""
+    return LEARNED_BY_WORLD.get((method, world), LEARNED[method])
+
 
 METHODS: tuple[str, ...] = ("random-walk", *SELECTORS, *LEARNED)
 """Every method ``fsenav eval --method`` accepts."""
 
 
-def learned_selector(method: str, checkpoint: Path | str | None = None) -> GoalSelector:
-    """The learned selector of ``method`` from ``checkpoint`` (default: the committed one).
+def learned_selector(
+    method: str, checkpoint: Path | str | None = None, world: str = "default"
+) -> GoalSelector:
+    """The learned selector of ``method`` from ``checkpoint`` (default: the committed one of
+    ``world``, :func:`default_checkpoint`).
 
     Raises:
         PolicyCheckpointError: the checkpoint is missing (the message says how to train or
@@ -62,7 +80,7 @@ def learned_selector(method: str, checkpoint: Path | str | None = None) -> GoalS
     from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
     from fsenav.rl.checkpoint import PolicyCheckpointError
 
-    path = Path(checkpoint) if checkpoint is not None else LEARNED[method]
+    path = Path(checkpoint) if checkpoint is not None else default_checkpoint(method, world)
     if checkpoint is None and not path.is_file():
         raise PolicyCheckpointError(
             f"{path}: no committed {method} checkpoint yet; train one with `fsenav train "

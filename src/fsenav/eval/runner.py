@@ -18,7 +18,7 @@ import os
 import time
 import zlib
 from collections.abc import Iterator, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -63,7 +63,8 @@ class EvalConfig:
     height_px: int = 480
     """Frame height."""
     checkpoint: Path | None = None
-    """Policy checkpoint of a learned method (None: the committed default)."""
+    """Policy checkpoint of a learned method (None: the committed one of the dataset's world,
+    :func:`resolve_checkpoint`; the summary records the one used)."""
 
 
 def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
@@ -92,6 +93,27 @@ def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
         f"unknown split {split!r}: no folder of that name and no {dataset_dir / split}; "
         "write one with `fsenav dataset generate`"
     )
+
+
+def dataset_world(dataset_dir: Path, split: str) -> str:
+    """The house generator (world) a split's scene manifest names; ``default`` without one."""
+    from fsenav.sim.episodes import EpisodeFileError, read_manifest, split_dir
+
+    try:
+        return read_manifest(split_dir(dataset_dir, split)).world
+    except EpisodeFileError:
+        return "default"
+
+
+def resolve_checkpoint(config: EvalConfig, dataset_dir: Path, split: str) -> Path | None:
+    """The policy checkpoint a learned method runs with: ``config.checkpoint``, else the
+    committed one of the dataset's world (:func:`fsenav.eval.methods.default_checkpoint`);
+    None for the other methods."""
+    from fsenav.eval.methods import LEARNED, default_checkpoint
+
+    if config.checkpoint is not None or config.method not in LEARNED:
+        return config.checkpoint
+    return default_checkpoint(config.method, dataset_world(dataset_dir, split))
 
 
 def episode_seed(run_seed: int, episode_id: str) -> int:
@@ -228,6 +250,7 @@ def run_evaluation(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
     if config.method not in METHODS:
         raise UnknownMethodError(f"unknown method {config.method!r}; known: {', '.join(METHODS)}")
     dataset_dir, split = resolve_split(config.split, config.dataset_dir)
+    config = replace(config, checkpoint=resolve_checkpoint(config, dataset_dir, split))
     episodes = load_split(dataset_dir, split)
     if config.episodes is not None:
         episodes = episodes[: config.episodes]

@@ -12,6 +12,10 @@ choosers and reports SR / SPL / frames of each:
   reads the simulator's goal distance field, which no policy sees, so a learned chooser can
   approach it but not beat it by more than chance: ``oracle - top1`` bounds what the learned
   policy can add in this world, and ``oracle`` bounds its SR.
+
+In a ``semexp`` env the actions are SemExp's ``G x G`` goal grid instead: ``random`` is a
+random valid block (a random sample on the local map), ``oracle`` the block nearest the goal
+(the teacher of a cloned SemExp policy), and ``top1`` has no meaning (blocks are not ranked).
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.geometry import episodic_to_world
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, GlobalPolicyEnv
-from fsenav.rl.policy_io import decode_action
+from fsenav.rl.policy_io import decode_action, raw_action_mask
 
 Chooser = Literal["top1", "random", "oracle", "policy"]
 CHOOSERS: tuple[Chooser, ...] = ("top1", "random", "oracle", "policy")
@@ -41,8 +45,8 @@ class HeadroomConfig:
     choosers: tuple[Chooser, ...] = ("top1", "random", "oracle")
     """Choosers to run, each over every episode of the source."""
     policy_checkpoint: str | None = None
-    """An exported ``fse`` / ``fse-no-frontier-map`` policy for the ``policy`` chooser (its
-    argmax over the valid frontiers), to set a trained policy beside the fixed choosers."""
+    """An exported policy of the env's method for the ``policy`` chooser (its argmax over the
+    valid actions), to set a trained policy beside the fixed choosers."""
     seed: int = 0
     """Seed of the random chooser and of the env resets."""
 
@@ -76,23 +80,26 @@ def global_cell_to_world(env: GlobalPolicyEnv, i: float, j: float) -> tuple[floa
 
 
 def candidate_goal_distances(env: GlobalPolicyEnv) -> NDArray[np.float64]:
-    """(A,) true geodesic distance (m) from each valid frontier candidate to the goal.
+    """(A,) true geodesic distance (m) from each valid action's goal to the object goal.
 
-    Invalid actions and candidates off the navigable floor get ``inf``. Privileged: it reads
+    ``fse`` / ``fse-no-frontier-map``: each valid frontier candidate's cell; ``semexp``: each
+    valid block centre of the goal grid (its teacher is the block nearest the object, seen or
+    not). Invalid actions and goals off the navigable floor get ``inf``. Privileged: it reads
     the simulator's episode and goal distance field.
     """
-    mask = env.action_masks()
-    out = np.full(len(mask), np.inf)
-    if not env.io.uses_frontier_actions:
-        return out
+    out = np.full(env.io.num_actions, np.inf)
     context = env.agent.global_step_context()
-    field = env.sim.goal_distance_field
-    for action in np.flatnonzero(mask):
+    kind = "frontier" if env.io.uses_frontier_actions else "sample"
+    actions, cells = [], []
+    for action in np.flatnonzero(raw_action_mask(context, env.io)):
         goal = decode_action(int(action), context, env.io)
-        if goal is None or goal.kind != "frontier":
+        if goal is None or goal.kind != kind:
             continue
-        i, j = goal.cells_global_ij[0]
-        out[action] = field.at(*global_cell_to_world(env, float(i), float(j)))
+        actions.append(int(action))
+        cells.append(goal.cells_global_ij[0])
+    if actions:
+        xz = [global_cell_to_world(env, float(i), float(j)) for i, j in cells]
+        out[actions] = env.sim.goal_distance_field.at_many(np.asarray(xz, np.float64))
     return out
 
 
@@ -134,13 +141,18 @@ def play_chooser(
     """
     if chooser not in CHOOSERS:
         raise ValueError(f"unknown chooser {chooser!r}; known: {', '.join(CHOOSERS)}")
+    if chooser == "top1" and config.env.method == "semexp":
+        raise ValueError("the top1 chooser needs ranked frontier actions; semexp has a goal grid")
     policy = None
     if chooser == "policy":
-        from fsenav.policy.learned import LearnedFrontierSelector
+        from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
 
         if config.policy_checkpoint is None:
             raise ValueError("the policy chooser needs HeadroomConfig.policy_checkpoint")
-        policy = LearnedFrontierSelector(config.policy_checkpoint)
+        semexp = config.env.method == "semexp"
+        policy = (LearnedSemExpSelector if semexp else LearnedFrontierSelector)(
+            config.policy_checkpoint
+        )
     own = env is None
     env = GlobalPolicyEnv(config.env) if env is None else env
     rng = np.random.default_rng(config.seed)

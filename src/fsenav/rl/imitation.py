@@ -310,20 +310,27 @@ class CloneReport:
     accuracy: float
     """Held-out decisions where the policy's most likely action is the oracle's."""
     top1_accuracy: float
-    """Held-out decisions where the oracle chose the top-1 frontier (the rule to beat)."""
+    """Held-out decisions where the oracle chose the top-1 frontier (the rule to beat; ``nan``
+    for SemExp's unranked grid)."""
     train_accuracy: float
     value_mse: float
     seconds: float
     regret_m: float = float("nan")
     """Held-out mean of :func:`choice_regret` for the policy's most likely action."""
     top1_regret_m: float = float("nan")
-    """The same for always taking the top-1 frontier."""
+    """The same for always taking the top-1 frontier (``nan`` for SemExp's unranked grid)."""
     random_regret_m: float = float("nan")
     """The same, in expectation, for a uniformly random valid frontier."""
 
 
-def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: int) -> CloneReport:
-    """Fit an SB3 maskable actor-critic ``policy`` to the oracle's labels and the returns."""
+def clone_policy(
+    policy: Any, data: DecisionSet, config: ImitationConfig, seed: int, ranked: bool = True
+) -> CloneReport:
+    """Fit an SB3 maskable actor-critic ``policy`` to the oracle's labels and the returns.
+
+    ``ranked``: the actions are frontiers best cost-utility first, so the top-1 rule is the
+    baseline to report; ``False`` (SemExp's goal grid) leaves the top-1 figures ``nan``.
+    """
     import torch
 
     t0 = time.perf_counter()
@@ -378,7 +385,7 @@ def clone_policy(policy: Any, data: DecisionSet, config: ImitationConfig, seed: 
     train_part = fit[: max(len(hold), 256)]
     held_accuracy, held_regret = score_choices(data, hold, policy_choices(policy, data, hold))
     top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask[hold]], np.int64)
-    top1_accuracy, top1_regret = score_choices(data, hold, top1)
+    top1_accuracy, top1_regret = score_choices(data, hold, top1) if ranked else (np.nan, np.nan)
     train_accuracy, _ = score_choices(data, train_part, policy_choices(policy, data, train_part))
     random_regret = random_choice_regret(data.distances[hold], data.mask[hold])
     finite = random_regret[np.isfinite(random_regret)]
@@ -450,7 +457,7 @@ def warm_start(
     t0 = time.perf_counter()
     data = collect_shards(env_config, config, gamma, folder, workers, seed, progress)
     collected_s = time.perf_counter() - t0
-    report = clone_policy(policy, data, config, seed)
+    report = clone_policy(policy, data, config, seed, env_config.io.uses_frontier_actions)
     write_json_atomic(
         folder / "report.json",
         {**asdict(report), "collect_seconds": collected_s, "config": asdict(config)},

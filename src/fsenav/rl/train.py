@@ -352,11 +352,13 @@ def _warm_start(model: Any, config: TrainConfig) -> None:
         config.seed,
         config.progress,
     )
+    ranked = config.env.io.uses_frontier_actions
+    top1 = f" vs always-top-1 {report.top1_accuracy:.3f}" if ranked else ""
+    top1_regret = f"top-1 {report.top1_regret_m:.2f} m, " if ranked else ""
     print(
         f"imitation: {report.decisions} oracle decisions ({report.frames} frames); held-out "
-        f"accuracy {report.accuracy:.3f} vs always-top-1 {report.top1_accuracy:.3f}; regret "
-        f"{report.regret_m:.2f} m vs top-1 {report.top1_regret_m:.2f} m, random "
-        f"{report.random_regret_m:.2f} m",
+        f"accuracy {report.accuracy:.3f}{top1}; regret {report.regret_m:.2f} m vs "
+        f"{top1_regret}random {report.random_regret_m:.2f} m",
         flush=True,
     )
 

@@ -1,0 +1,55 @@
+"""`fsenav eval` picks the committed checkpoint trained in the dataset's world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from fsenav.eval.methods import LEARNED, LEARNED_BY_WORLD, default_checkpoint
+from fsenav.eval.runner import EvalConfig, dataset_world, resolve_checkpoint
+from fsenav.rl.checkpoint import load_policy
+from fsenav.sim.episodes import write_manifest
+from fsenav.sim.houses import WORLDS
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize(("key", "path"), sorted(LEARNED_BY_WORLD.items()))
+def test_world_checkpoints_are_committed_and_of_their_method(
+    key: tuple[str, str], path: Path
+) -> None:
+    method, world = key
+    assert world in WORLDS and world != "default"
+    assert path.is_file()
+    assert load_policy(path, (method,)).io.method == method
+
+
+def test_the_zoned_val_split_gets_the_zoned_policy(tmp_path: Path) -> None:
+    """The committed zoned val split names its world; fse there runs the zoned checkpoint,
+    semexp falls back to the default world's when it has none, and an explicit checkpoint or
+    a map-based method is left as it is."""
+    data = REPO / "data" / "objectnav-zoned"
+    assert dataset_world(data, "val") == "zoned"
+    assert (
+        resolve_checkpoint(EvalConfig("fse", "val", tmp_path), data, "val")
+        == (LEARNED_BY_WORLD[("fse", "zoned")])
+    )
+    expected = LEARNED_BY_WORLD.get(("semexp", "zoned"), LEARNED["semexp"])
+    assert resolve_checkpoint(EvalConfig("semexp", "val", tmp_path), data, "val") == expected
+    mine = tmp_path / "mine.pt"
+    assert resolve_checkpoint(EvalConfig("fse", "val", tmp_path, checkpoint=mine), data, "val") == (
+        mine
+    )
+    assert resolve_checkpoint(EvalConfig("frontier", "val", tmp_path), data, "val") is None
+
+
+def test_default_world_and_manifest_less_datasets_keep_the_default_policy(tmp_path: Path) -> None:
+    (tmp_path / "a").mkdir()
+    write_manifest(tmp_path / "a", {"house_1": 1}, "a", 0)
+    (tmp_path / "b").mkdir()  # no scenes.json (e.g. a Habitat episode file alone)
+    for split in ("a", "b"):
+        assert dataset_world(tmp_path, split) == "default"
+        config = EvalConfig("fse", split, tmp_path)
+        assert resolve_checkpoint(config, tmp_path, split) == LEARNED["fse"]
+    assert default_checkpoint("fse-no-frontier-map", "zoned") == LEARNED["fse-no-frontier-map"]
