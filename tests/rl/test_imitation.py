@@ -256,3 +256,26 @@ def test_semexp_decisions_are_labelled_on_its_goal_grid() -> None:
         venv.close()
     assert np.isnan(report.top1_accuracy) and np.isnan(report.top1_regret_m)
     assert report.train_accuracy >= 0.8
+
+
+def test_tail_holdout_reports_on_the_last_decisions_collected(
+    debug_config: GlobalEnvConfig, decisions: DecisionSet
+) -> None:
+    """With ``holdout_split="tail"`` the held-out figures are those of the last quarter of
+    the decisions in collection order (the cloned policy's own choices there, and top-1's)."""
+    from fsenav.rl.imitation import policy_choices, score_choices
+
+    cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
+    try:
+        model = _new_model(cfg, venv)
+        icfg = ImitationConfig(epochs=3, holdout=0.25, holdout_split="tail", value_coef=0.0)
+        report = clone_policy(model.policy, decisions, icfg, 0)
+        n = len(decisions)
+        tail = np.arange(n - round(0.25 * n), n)
+        accuracy, _ = score_choices(decisions, tail, policy_choices(model.policy, decisions, tail))
+    finally:
+        venv.close()
+    top1 = np.array([np.flatnonzero(m)[0] for m in decisions.mask[tail]])
+    assert report.accuracy == pytest.approx(accuracy)
+    assert report.top1_accuracy == pytest.approx(float(np.mean(top1 == decisions.label[tail])))

@@ -52,6 +52,13 @@ def register(sub: SubParsers) -> None:
         "in metres instead of the oracle's single choice (0: single choice)",
     )
     parser.add_argument(
+        "--imitation-holdout",
+        choices=("random", "tail"),
+        default="random",
+        help="decisions kept out of the cloning to report on: a random 10%%, or the last 10%% "
+        "collected (whole episodes the fit never saw)",
+    )
+    parser.add_argument(
         "--candidate-context",
         action="store_true",
         help="fse only: score each frontier from the map around it (a head beside the paper's "
@@ -113,7 +120,9 @@ def _train(args: argparse.Namespace) -> int:
         device=args.device,
         progress=not args.no_progress,
         imitation=ImitationConfig(
-            decisions=args.imitation, label_temperature_m=args.imitation_temperature
+            decisions=args.imitation,
+            label_temperature_m=args.imitation_temperature,
+            holdout_split=args.imitation_holdout,
         ),
     )
     if args.candidate_context:

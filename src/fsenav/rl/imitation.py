@@ -29,7 +29,7 @@ import multiprocessing as mp
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -59,6 +59,11 @@ class ImitationConfig:
     on its layers only; 0 skips it)."""
     holdout: float = 0.1
     """Fraction of decisions kept out of the fit to measure accuracy."""
+    holdout_split: Literal["random", "tail"] = "random"
+    """``random``: a random ``holdout`` fraction of the decisions (decisions a few global
+    steps apart in one episode are near-duplicates, so this flatters the held-out figures);
+    ``tail``: the last fraction in collection order, i.e. whole episodes (all but the one cut
+    at the boundary) that no fitted decision comes from."""
     label_temperature_m: float = 0.0
     """0: the actor learns the oracle's single choice. > 0: it learns soft targets
     ``softmax(-(d - d_min) / T)`` over the valid candidates' goal distances ``d`` (metres), so
@@ -335,9 +340,13 @@ def clone_policy(
 
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
-    order = rng.permutation(len(data))
     n_hold = max(1, round(config.holdout * len(data))) if config.holdout > 0 else 0
-    hold, fit = order[:n_hold], order[n_hold:]
+    if config.holdout_split == "tail":
+        order = np.arange(len(data))
+        hold, fit = order[len(data) - n_hold :], order[: len(data) - n_hold]
+    else:
+        order = rng.permutation(len(data))
+        hold, fit = order[:n_hold], order[n_hold:]
     targets = soft_targets(data.distances, data.mask, data.label, config.label_temperature_m)
     policy.set_training_mode(True)
     # Actor first (features + policy head); the critic's returns (~1-10) would otherwise
