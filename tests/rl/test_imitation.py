@@ -229,6 +229,11 @@ def test_decisions_command_scores_choosers_on_a_shard_range(
     own = policy_choices(exported, reloaded, np.arange(len(reloaded)))
     mine = doc["choosers"][str(tmp_path / "p.pt")]["accuracy"]
     assert mine == pytest.approx(np.mean(own == reloaded.label))
+    semexp_io = GlobalEnvConfig.preset("debug", "semexp").io  # 64 goal blocks, not 4 frontiers
+    semexp = build_policy(semexp_io.observation_space(), semexp_io.action_space(), net)
+    export_policy(semexp, semexp_io, net, tmp_path / "s.pt")
+    assert main([*args, str(tmp_path / "s.pt")]) == 2
+    assert "semexp policy of 64 actions" in capsys.readouterr().err
 
 
 def test_semexp_decisions_are_labelled_on_its_goal_grid() -> None:

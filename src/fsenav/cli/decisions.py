@@ -1,9 +1,9 @@
-"""``fsenav decisions``: score frontier choosers on collected oracle decisions.
+"""``fsenav decisions``: score goal choosers on collected oracle decisions.
 
 Cloning reports its held-out figures on a random tenth of the decisions it was given, whose
 episodes it has also fitted; this command scores any exported policies, the top-1 rule and a
 random choice on a chosen range of shards (e.g. shards a policy never saw), so such figures
-come from a command.
+come from a command. SemExp's decisions (its goal grid, unranked) get no top-1 row.
 """
 
 from __future__ import annotations
@@ -41,20 +41,28 @@ def _score(args: argparse.Namespace) -> int:
         random_choice_regret,
         score_choices,
     )
+    from fsenav.rl.policy_io import METHODS, PolicyIOConfig
 
     if args.first_shard < 0 or (args.last_shard is not None and args.last_shard < args.first_shard):
         raise FsenavError(f"bad shard range {args.first_shard}..{args.last_shard}")
     data = load_shards(args.shards, args.first_shard, args.last_shard)
     index = np.arange(len(data))
-    top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask], np.int64)
-    rows = {"top1": score_choices(data, index, top1)}
+    rows: dict[str, tuple[float, float]] = {}
+    if data.mask.shape[1] == PolicyIOConfig.num_frontiers:  # ranked frontiers, not a goal grid
+        top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask], np.int64)
+        rows["top1"] = score_choices(data, index, top1)
     random_regret = random_choice_regret(data.distances, data.mask)
     finite = random_regret[np.isfinite(random_regret)]
     chance = float(np.mean(1.0 / data.mask.sum(1)))  # the label is always valid
     rows["random"] = (chance, float(finite.mean()) if len(finite) else float("nan"))
     for path in args.policy:
-        policy = load_policy(path, ("fse", "fse-no-frontier-map")).policy
-        rows[str(path)] = score_choices(data, index, policy_choices(policy, data, index))
+        loaded = load_policy(path, METHODS)
+        if loaded.io.num_actions != data.mask.shape[1]:
+            raise FsenavError(
+                f"{path}: a {loaded.io.method} policy of {loaded.io.num_actions} actions; the "
+                f"decisions in {args.shards} have {data.mask.shape[1]}"
+            )
+        rows[str(path)] = score_choices(data, index, policy_choices(loaded.policy, data, index))
     result = {
         "decisions": len(data),
         "shards": [args.first_shard, args.last_shard],
