@@ -26,17 +26,20 @@ def test_world_checkpoints_are_committed_and_of_their_method(
 
 
 def test_the_zoned_val_split_gets_the_zoned_policy(tmp_path: Path) -> None:
-    """The committed zoned val split names its world; fse there runs the zoned checkpoint,
-    semexp falls back to the default world's when it has none, and an explicit checkpoint or
-    a map-based method is left as it is."""
+    """The committed zoned val split names its world; fse and semexp there run their zoned
+    checkpoints, fse-no-frontier-map (none trained there) the default world's, and an
+    explicit checkpoint or a map-based method is left as it is."""
     data = REPO / "data" / "objectnav-zoned"
     assert dataset_world(data, "val") == "zoned"
     assert (
         resolve_checkpoint(EvalConfig("fse", "val", tmp_path), data, "val")
         == (LEARNED_BY_WORLD[("fse", "zoned")])
     )
-    expected = LEARNED_BY_WORLD.get(("semexp", "zoned"), LEARNED["semexp"])
-    assert resolve_checkpoint(EvalConfig("semexp", "val", tmp_path), data, "val") == expected
+    assert resolve_checkpoint(EvalConfig("semexp", "val", tmp_path), data, "val") == (
+        LEARNED_BY_WORLD[("semexp", "zoned")]
+    )
+    no_map = EvalConfig("fse-no-frontier-map", "val", tmp_path)
+    assert resolve_checkpoint(no_map, data, "val") == LEARNED["fse-no-frontier-map"]
     mine = tmp_path / "mine.pt"
     assert resolve_checkpoint(EvalConfig("fse", "val", tmp_path, checkpoint=mine), data, "val") == (
         mine

@@ -24,7 +24,7 @@ def _method_of(path: Path) -> str:
 def test_the_expected_checkpoints_are_shipped() -> None:
     names = {p.name for p in SHIPPED}
     assert {"fse.pt", "semexp.pt", "fse-no-frontier-map.pt"} <= names
-    assert {"fse-large-bc.pt", "fse-zoned-bc.pt", "fse-zoned-ctx.pt"} <= names
+    assert {"fse-large-bc.pt", "fse-zoned-bc.pt", "fse-zoned-ctx.pt", "semexp-zoned-bc.pt"} <= names
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)

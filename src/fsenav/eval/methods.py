@@ -52,6 +52,7 @@ default world's)."""
 LEARNED_BY_WORLD: dict[tuple[str, str], Path] = {
     ("fse", "large"): WEIGHTS_DIR / "fse-large-bc.pt",
     ("fse", "zoned"): WEIGHTS_DIR / "fse-zoned-ctx.pt",
+    ("semexp", "zoned"): WEIGHTS_DIR / "semexp-zoned-bc.pt",
 }
 """Checkpoints trained in another world (:data:`fsenav.sim.houses.WORLDS`): the default of
 a learned method on a dataset of that world, where there is one."""
