@@ -35,8 +35,9 @@ def test_the_zoned_val_split_gets_the_zoned_policy(tmp_path: Path) -> None:
         resolve_checkpoint(EvalConfig("fse", "val", tmp_path), data, "val")
         == (LEARNED_BY_WORLD[("fse", "zoned")])
     )
-    assert resolve_checkpoint(EvalConfig("semexp", "val", tmp_path), data, "val") == (
-        LEARNED_BY_WORLD[("semexp", "zoned")]
+    assert (
+        resolve_checkpoint(EvalConfig("semexp", "val", tmp_path), data, "val")
+        == (LEARNED_BY_WORLD[("semexp", "zoned")])
     )
     no_map = EvalConfig("fse-no-frontier-map", "val", tmp_path)
     assert resolve_checkpoint(no_map, data, "val") == LEARNED["fse-no-frontier-map"]

@@ -144,6 +144,12 @@ def test_semexp_oracle_reads_each_valid_block_centre(semexp_env: GlobalPolicyEnv
 
 
 def test_top1_has_no_meaning_on_the_goal_grid(semexp_env: GlobalPolicyEnv) -> None:
+    """top1 is refused on SemExp's grid; the oracle plays every episode there, with no
+    not-top-1 share (shown as '-')."""
     config = HeadroomConfig(env=semexp_env.config)
     with pytest.raises(ValueError, match="ranked frontier actions"):
         play_chooser("top1", config, env=semexp_env)
+    result = play_chooser("oracle", config, env=semexp_env)
+    assert result.episodes == len(semexp_env.sim.episodes) and result.success > 0
+    assert math.isnan(result.not_top1)
+    assert format_table([result]).splitlines()[2].endswith("| - |")

@@ -20,6 +20,7 @@ random valid block (a random sample on the local map), ``oracle`` the block near
 
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -63,7 +64,8 @@ class ChooserResult:
     timeouts: int
     wrong_stops: int
     not_top1: float
-    """Fraction of its decisions that were not the top-1 frontier."""
+    """Fraction of its decisions that were not the top-1 frontier (``nan`` on SemExp's
+    unranked goal grid)."""
 
 
 def global_cell_to_world(env: GlobalPolicyEnv, i: float, j: float) -> tuple[float, float]:
@@ -187,7 +189,7 @@ def play_chooser(
         frames=float(np.mean(frames)),
         timeouts=timeouts,
         wrong_stops=wrong,
-        not_top1=not_top1 / max(decisions, 1),
+        not_top1=not_top1 / max(decisions, 1) if env.io.uses_frontier_actions else float("nan"),
     )
 
 
@@ -224,7 +226,8 @@ def format_table(results: Sequence[ChooserResult]) -> str:
     for r in results:
         lines.append(
             f"| {r.chooser} | {r.episodes} | {r.success:.3f} | {r.spl:.3f} | {r.frames:.0f} "
-            f"| {r.timeouts} | {r.wrong_stops} | {r.not_top1:.2f} |"
+            f"| {r.timeouts} | {r.wrong_stops} | "
+            f"{'-' if math.isnan(r.not_top1) else f'{r.not_top1:.2f}'} |"
         )
     by = {r.chooser: r for r in results}
     if "oracle" in by and "top1" in by:
