@@ -57,3 +57,23 @@ def test_default_world_and_manifest_less_datasets_keep_the_default_policy(tmp_pa
         config = EvalConfig("fse", split, tmp_path)
         assert resolve_checkpoint(config, tmp_path, split) == LEARNED["fse"]
     assert default_checkpoint("fse-no-frontier-map", "zoned") == LEARNED["fse-no-frontier-map"]
+
+
+def test_an_evaluation_on_the_zoned_split_records_the_zoned_policy(tmp_path: Path) -> None:
+    """One zoned val episode (160x120, ground truth) run by semexp without --checkpoint: the
+    summary records the zoned checkpoint it ran, and the episode has Habitat's metrics."""
+    from fsenav.eval.runner import run_evaluation
+
+    config = EvalConfig(
+        "semexp",
+        "val",
+        tmp_path,
+        dataset_dir=REPO / "data" / "objectnav-zoned",
+        episodes=1,
+        workers=1,
+        width_px=160,
+        height_px=120,
+    )
+    summary = run_evaluation(config, progress=False)
+    assert summary["config"]["checkpoint"] == str(LEARNED_BY_WORLD[("semexp", "zoned")])
+    assert summary["episodes"] == 1 and 0.0 <= summary["spl"] <= summary["success"] <= 1.0
