@@ -20,7 +20,7 @@ from fsenav.rl.headroom import (
     oracle_action,
     play_chooser,
 )
-from fsenav.rl.policy_io import decode_action, raw_action_mask
+from fsenav.rl.policy_io import decode_action, raw_action_mask, valid_action_goals
 
 
 def test_agent_cell_maps_back_to_its_world_position(fse_env: GlobalPolicyEnv) -> None:
@@ -153,3 +153,20 @@ def test_top1_has_no_meaning_on_the_goal_grid(semexp_env: GlobalPolicyEnv) -> No
     assert result.episodes == len(semexp_env.sim.episodes) and result.success > 0
     assert math.isnan(result.not_top1)
     assert format_table([result]).splitlines()[2].endswith("| - |")
+
+
+def test_valid_action_goals_are_the_decoded_goals(
+    fse_env: GlobalPolicyEnv, semexp_env: GlobalPolicyEnv
+) -> None:
+    """For both action spaces the one-pass goal cells are exactly what decode_action gives
+    each valid action, and the actions are those of the raw mask."""
+    for env in (fse_env, semexp_env):
+        env.reset(seed=3)
+        context = env.agent.global_step_context()
+        actions, cells = valid_action_goals(context, env.io)
+        np.testing.assert_array_equal(actions, np.flatnonzero(raw_action_mask(context, env.io)))
+        assert len(actions) >= 1 and cells.shape == (len(actions), 2)
+        for a, cell in zip(actions, cells, strict=True):
+            goal = decode_action(int(a), context, env.io)
+            assert goal is not None
+            np.testing.assert_array_equal(goal.cells_global_ij[0], cell)

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.geometry import episodic_to_world
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, GlobalPolicyEnv
-from fsenav.rl.policy_io import decode_action, raw_action_mask
+from fsenav.rl.policy_io import valid_action_goals
 
 Chooser = Literal["top1", "random", "oracle", "policy"]
 CHOOSERS: tuple[Chooser, ...] = ("top1", "random", "oracle", "policy")
@@ -90,16 +90,8 @@ def candidate_goal_distances(env: GlobalPolicyEnv) -> NDArray[np.float64]:
     the simulator's episode and goal distance field.
     """
     out = np.full(env.io.num_actions, np.inf)
-    context = env.agent.global_step_context()
-    kind = "frontier" if env.io.uses_frontier_actions else "sample"
-    actions, cells = [], []
-    for action in np.flatnonzero(raw_action_mask(context, env.io)):
-        goal = decode_action(int(action), context, env.io)
-        if goal is None or goal.kind != kind:
-            continue
-        actions.append(int(action))
-        cells.append(goal.cells_global_ij[0])
-    if actions:
+    actions, cells = valid_action_goals(env.agent.global_step_context(), env.io)
+    if len(actions):
         xz = [global_cell_to_world(env, float(i), float(j)) for i, j in cells]
         out[actions] = env.sim.goal_distance_field.at_many(np.asarray(xz, np.float64))
     return out

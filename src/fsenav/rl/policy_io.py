@@ -244,6 +244,20 @@ def action_mask(context: GlobalStepContext, config: PolicyIOConfig) -> NDArray[n
     return mask
 
 
+def valid_action_goals(
+    context: GlobalStepContext, config: PolicyIOConfig
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """``(actions, cells)``: every action that names a real goal and its goal's global cell
+    ((K,) and (K, 2)), the cells :func:`decode_action` gives them, computed in one pass."""
+    actions = np.flatnonzero(raw_action_mask(context, config)).astype(np.int64)
+    if config.uses_frontier_actions:
+        local = [context.candidates.goal_ij(int(a)) for a in actions]
+        cells = np.asarray(local, np.int64).reshape(-1, 2)
+    else:
+        cells = _semexp_centres_local(context, config)[actions]
+    return actions, context.to_global(cells)
+
+
 def decode_action(
     action: int, context: GlobalStepContext, config: PolicyIOConfig
 ) -> LongTermGoal | None:
