@@ -84,6 +84,17 @@ def test_soft_targets_and_regret_by_hand() -> None:
     np.testing.assert_allclose(choice_regret(d, mask, np.array([1, 2])), [1.0, 5.0])
 
 
+def test_top1_choice_and_finite_mean_by_hand() -> None:
+    """The top-1 choice is each decision's first valid action; the mean skips nan and inf
+    (unknown regrets) and is nan when nothing is left."""
+    from fsenav.rl.imitation import finite_mean, top1_choices
+
+    mask = np.array([[False, True, True, False], [True, False, False, True]])
+    np.testing.assert_array_equal(top1_choices(mask), [1, 0])
+    assert finite_mean(np.array([1.0, np.nan, np.inf, 3.0])) == 2.0
+    assert np.isnan(finite_mean(np.array([np.nan, np.inf])))
+
+
 def test_first_observation_matches_the_env(debug_config: GlobalEnvConfig) -> None:
     """The first stored decision of a seeded collection is the env's observation after the
     same seeded reset (this seed starts with two or more valid frontiers)."""

@@ -36,10 +36,12 @@ def _score(args: argparse.Namespace) -> int:
 
     from fsenav.rl.checkpoint import load_policy
     from fsenav.rl.imitation import (
+        finite_mean,
         load_shards,
         policy_choices,
         random_choice_regret,
         score_choices,
+        top1_choices,
     )
     from fsenav.rl.policy_io import METHODS, PolicyIOConfig
 
@@ -49,12 +51,9 @@ def _score(args: argparse.Namespace) -> int:
     index = np.arange(len(data))
     rows: dict[str, tuple[float, float]] = {}
     if data.mask.shape[1] == PolicyIOConfig.num_frontiers:  # ranked frontiers, not a goal grid
-        top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask], np.int64)
-        rows["top1"] = score_choices(data, index, top1)
-    random_regret = random_choice_regret(data.distances, data.mask)
-    finite = random_regret[np.isfinite(random_regret)]
+        rows["top1"] = score_choices(data, index, top1_choices(data.mask))
     chance = float(np.mean(1.0 / data.mask.sum(1)))  # the label is always valid
-    rows["random"] = (chance, float(finite.mean()) if len(finite) else float("nan"))
+    rows["random"] = (chance, finite_mean(random_choice_regret(data.distances, data.mask)))
     for path in args.policy:
         loaded = load_policy(path, METHODS)
         if loaded.io.num_actions != data.mask.shape[1]:

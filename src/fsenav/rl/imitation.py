@@ -181,6 +181,19 @@ def random_choice_regret(
     return np.where(mask, np.stack(per_action, axis=1), 0.0).sum(1) / mask.sum(1)
 
 
+def top1_choices(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """(N,) the first valid action of each decision: the top-1 frontier when the actions are
+    frontiers ranked best cost-utility first."""
+    return np.argmax(mask, axis=1).astype(np.int64)
+
+
+def finite_mean(values: NDArray[np.floating[Any]]) -> float:
+    """Mean of the finite entries (``nan`` when there is none): regrets are ``nan`` where a
+    candidate's distance is unknown."""
+    finite = values[np.isfinite(values)]
+    return float(finite.mean()) if len(finite) else float("nan")
+
+
 def collect_decisions(
     env: GlobalPolicyEnv,
     decisions: int,
@@ -393,11 +406,10 @@ def clone_policy(
 
     train_part = fit[: max(len(hold), 256)]
     held_accuracy, held_regret = score_choices(data, hold, policy_choices(policy, data, hold))
-    top1 = np.array([int(np.flatnonzero(m)[0]) for m in data.mask[hold]], np.int64)
-    top1_accuracy, top1_regret = score_choices(data, hold, top1) if ranked else (np.nan, np.nan)
+    top1_accuracy, top1_regret = (
+        score_choices(data, hold, top1_choices(data.mask[hold])) if ranked else (np.nan, np.nan)
+    )
     train_accuracy, _ = score_choices(data, train_part, policy_choices(policy, data, train_part))
-    random_regret = random_choice_regret(data.distances[hold], data.mask[hold])
-    finite = random_regret[np.isfinite(random_regret)]
     return CloneReport(
         decisions=len(data),
         frames=data.frames,
@@ -408,7 +420,7 @@ def clone_policy(
         seconds=time.perf_counter() - t0,
         regret_m=held_regret,
         top1_regret_m=top1_regret,
-        random_regret_m=float(finite.mean()) if len(finite) else float("nan"),
+        random_regret_m=finite_mean(random_choice_regret(data.distances[hold], data.mask[hold])),
     )
 
 
@@ -432,9 +444,8 @@ def score_choices(
     """How often ``choice`` on decisions ``index`` is the oracle's, and its mean
     :func:`choice_regret` in metres (``nan`` where no distances were recorded)."""
     regret = choice_regret(data.distances[index], data.mask[index], choice)
-    finite = regret[np.isfinite(regret)]
     accuracy = float(np.mean(choice == data.label[index])) if len(index) else float("nan")
-    return accuracy, float(finite.mean()) if len(finite) else float("nan")
+    return accuracy, finite_mean(regret)
 
 
 def load_shards(folder: Path, first: int = 0, last: int | None = None) -> DecisionSet:
