@@ -149,7 +149,7 @@ def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str
                 "--method",
                 "semexp",
                 "--policy",
-                str(DATASET.parents[1] / "src" / "fsenav" / "rl" / "weights" / "fse.pt"),
+                str(DATASET.parents[1] / "src" / "fsenav" / "policy" / "weights" / "fse.pt"),
             ],
             "holds a 'fse' policy, expected semexp",
         ),

@@ -8,7 +8,7 @@ import pytest
 
 from fsenav.eval.methods import LEARNED, LEARNED_BY_WORLD, default_checkpoint
 from fsenav.eval.runner import EvalConfig, dataset_world, resolve_checkpoint
-from fsenav.rl.checkpoint import load_policy
+from fsenav.policy.checkpoint import load_policy
 from fsenav.sim.episodes import write_manifest
 from fsenav.sim.houses import WORLDS
 

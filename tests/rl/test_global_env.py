@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from fsenav.policy.policy_io import action_mask, decode_action, max_pool
 from fsenav.rl.global_env import (
     EpisodeSourceConfig,
     GlobalEnvConfig,
@@ -16,7 +17,6 @@ from fsenav.rl.global_env import (
     TrainSplitError,
     load_training_episodes,
 )
-from fsenav.rl.policy_io import action_mask, decode_action, max_pool
 
 
 def test_check_env_passes(debug_config: GlobalEnvConfig) -> None:

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fsenav.policy.policy_io import decode_action, raw_action_mask, valid_action_goals
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.rl.headroom import (
     HeadroomConfig,
@@ -20,7 +21,6 @@ from fsenav.rl.headroom import (
     oracle_action,
     play_chooser,
 )
-from fsenav.rl.policy_io import decode_action, raw_action_mask, valid_action_goals
 
 
 def test_agent_cell_maps_back_to_its_world_position(fse_env: GlobalPolicyEnv) -> None:
@@ -89,7 +89,7 @@ def test_policy_chooser_plays_an_exported_policy(
     through the same selector that evaluation uses."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from fsenav.rl.checkpoint import export_policy
+    from fsenav.policy.checkpoint import export_policy
     from fsenav.rl.train import TrainConfig, _new_model
 
     train_cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)

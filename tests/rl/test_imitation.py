@@ -209,9 +209,10 @@ def test_decisions_command_scores_choosers_on_a_shard_range(
     import json
 
     from fsenav.cli import main
-    from fsenav.rl.checkpoint import export_policy, load_policy
+    from fsenav.policy.architecture import build_policy
+    from fsenav.policy.checkpoint import export_policy, load_policy
+    from fsenav.policy.networks import PolicyNetConfig
     from fsenav.rl.imitation import policy_choices, random_choice_regret
-    from fsenav.rl.networks import PolicyNetConfig, build_policy
 
     io = GlobalEnvConfig.preset("debug", "fse").io
     half = len(decisions) // 2

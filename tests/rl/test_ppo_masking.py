@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from fsenav.rl.networks import PolicyNetConfig, build_policy, count_parameters
-from fsenav.rl.policy_io import PolicyIOConfig
+from fsenav.policy.architecture import build_policy
+from fsenav.policy.networks import PolicyNetConfig, count_parameters
+from fsenav.policy.policy_io import PolicyIOConfig
 
 IO = PolicyIOConfig(local_size_cells=160, pool=4)
 
@@ -67,7 +68,7 @@ def test_evaluate_actions_log_prob_is_per_sample(policy) -> None:  # type: ignor
 def test_network_presets_build_with_the_right_sizes() -> None:
     """Features: paper 256-d after 2048-d conv features (~16 M parameters at 24x240x240), cpu
     64-d (< 1 M at 24x120x120), debug 16-d; the extractor's output width matches."""
-    from fsenav.rl.networks import MapFeaturesExtractor
+    from fsenav.policy.networks import MapFeaturesExtractor
 
     cases = [("paper", 2, 256, (14e6, 18e6)), ("cpu", 4, 64, (1e5, 1e6))]
     for name, pool, dim, (lo, hi) in cases:

@@ -12,8 +12,8 @@ from PIL import Image
 from fsenav.agent import NavAgent
 from fsenav.core.errors import FsenavError
 from fsenav.perception.segmenter import GroundTruthSegmenter
+from fsenav.policy.checkpoint import PolicyCheckpointError, load_policy
 from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
-from fsenav.rl.checkpoint import PolicyCheckpointError, load_policy
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.rl.train import TrainConfig, TrainError, train
 

@@ -14,6 +14,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fsenav.agent import NavAgent
+from fsenav.frontier import benchmark_frontier
+from fsenav.mapping import benchmark_mapper
+from fsenav.perception.segmenter import GroundTruthSegmenter
+from fsenav.planning.benchmark import benchmark_planner
+from fsenav.policy.classical import NearestFrontierSelector
+from fsenav.sim.env import EnvConfig, ObjectNavEnv
+
 DEFAULT_DATASET = Path(__file__).resolve().parents[3] / "data" / "objectnav"
 
 
@@ -30,11 +38,6 @@ class AgentBenchConfig:
 
 
 def _agent_step_times(config: AgentBenchConfig) -> list[float]:
-    from fsenav.agent import NavAgent
-    from fsenav.perception.segmenter import GroundTruthSegmenter
-    from fsenav.policy.classical import NearestFrontierSelector
-    from fsenav.sim.env import EnvConfig, ObjectNavEnv
-
     env = ObjectNavEnv.from_dataset(config.dataset_dir, "val", EnvConfig(semantic_sensor=True))
     agent = NavAgent(NearestFrontierSelector(), GroundTruthSegmenter())
     times: list[float] = []
@@ -54,10 +57,6 @@ def _agent_step_times(config: AgentBenchConfig) -> list[float]:
 
 def run_agent_benchmark(config: AgentBenchConfig = AgentBenchConfig()) -> dict[str, Any]:
     """Measure the agent and return one flat dict of medians (see the module docstring)."""
-    from fsenav.frontier import benchmark_frontier
-    from fsenav.mapping import benchmark_mapper
-    from fsenav.planning.benchmark import benchmark_planner
-
     mapper = benchmark_mapper()
     frontier = benchmark_frontier()
     planner = benchmark_planner()

@@ -18,6 +18,12 @@ from typing import Any
 
 import numpy as np
 
+from fsenav.sim.env import EnvConfig, ObjectNavEnv
+from fsenav.sim.episode_generation import generate_split
+from fsenav.sim.episodes import DatasetSceneLoader, load_split, scene_seeds
+from fsenav.sim.houses import generate_house
+from fsenav.sim.renderer import RendererConfig, benchmark_render, synthetic_benchmark_scene
+
 
 @dataclass(frozen=True)
 class SimBenchConfig:
@@ -34,8 +40,6 @@ class SimBenchConfig:
 
 
 def _median_generation_s(seeds: list[int]) -> float:
-    from fsenav.sim.houses import generate_house
-
     times = []
     for s in seeds:
         t0 = time.perf_counter()
@@ -45,10 +49,6 @@ def _median_generation_s(seeds: list[int]) -> float:
 
 
 def _env_step_rate(config: SimBenchConfig) -> dict[str, float]:
-    from fsenav.sim.env import EnvConfig, ObjectNavEnv
-    from fsenav.sim.episode_generation import generate_split
-    from fsenav.sim.episodes import DatasetSceneLoader, load_split
-
     with tempfile.TemporaryDirectory() as tmp:
         generate_split("val", 1, 5, config.seed, Path(tmp))
         env = ObjectNavEnv(
@@ -71,10 +71,6 @@ def _env_step_rate(config: SimBenchConfig) -> dict[str, float]:
 
 def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, Any]:
     """Measure the simulator and return one flat dict of figures (see the module docstring)."""
-    from fsenav.sim.episodes import scene_seeds
-    from fsenav.sim.houses import generate_house
-    from fsenav.sim.renderer import RendererConfig, benchmark_render
-
     seeds = scene_seeds("val", config.houses, config.seed)
     result: dict[str, Any] = {"scene_gen_s": _median_generation_s(seeds)}
     scene = generate_house(seeds[0])
@@ -84,7 +80,6 @@ def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, An
         result[f"render_fps_{width}x{height}"] = r["fps_median"]
         result[f"render_ms_{width}x{height}"] = r["ms_per_frame_median"]
         result["gl_renderer"] = r["gl_renderer"]
-    from fsenav.sim.renderer import synthetic_benchmark_scene
 
     stress = synthetic_benchmark_scene()
     result["stress_triangles"] = stress.mesh.num_triangles

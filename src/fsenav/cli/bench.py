@@ -75,9 +75,10 @@ def _bench_seg(args: argparse.Namespace) -> int:
 
 
 def _bench_policy(args: argparse.Namespace) -> int:
+    from fsenav.bench.policy_bench import benchmark_policy
+    from fsenav.policy.networks import PolicyNetConfig
+    from fsenav.policy.policy_io import PolicyIOConfig
     from fsenav.rl.global_env import GlobalEnvConfig
-    from fsenav.rl.networks import PolicyNetConfig, benchmark_policy
-    from fsenav.rl.policy_io import PolicyIOConfig
 
     env = GlobalEnvConfig.preset(args.preset, args.method)
     io = PolicyIOConfig(method=env.method, pool=env.pool, semexp_grid=env.semexp_grid)

@@ -34,7 +34,8 @@ def register(sub: SubParsers) -> None:
 def _score(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from fsenav.rl.checkpoint import load_policy
+    from fsenav.policy.checkpoint import load_policy
+    from fsenav.policy.policy_io import METHODS, PolicyIOConfig
     from fsenav.rl.imitation import (
         finite_mean,
         load_shards,
@@ -43,7 +44,6 @@ def _score(args: argparse.Namespace) -> int:
         score_choices,
         top1_choices,
     )
-    from fsenav.rl.policy_io import METHODS, PolicyIOConfig
 
     if args.first_shard < 0 or (args.last_shard is not None and args.last_shard < args.first_shard):
         raise FsenavError(f"bad shard range {args.first_shard}..{args.last_shard}")

@@ -78,7 +78,7 @@ def _headroom(args: argparse.Namespace) -> int:
     if "policy" in choosers and args.policy is None:
         raise FsenavError("the 'policy' chooser needs --policy PATH (an exported policy.pt)")
     if args.policy is not None:
-        from fsenav.rl.checkpoint import load_policy
+        from fsenav.policy.checkpoint import load_policy
 
         methods = ("semexp",) if semexp else ("fse", "fse-no-frontier-map")
         load_policy(args.policy, methods)  # fail early, one line

@@ -62,7 +62,7 @@ def register(sub: SubParsers) -> None:
         "--candidate-context",
         action="store_true",
         help="fse only: score each frontier from the map around it (a head beside the paper's "
-        "network, fsenav.rl.candidate_context)",
+        "network, fsenav.policy.candidate_context)",
     )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")

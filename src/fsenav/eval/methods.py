@@ -11,12 +11,15 @@ import numpy as np
 
 from fsenav.agent import AgentConfig, NavAgent, RandomWalkAgent
 from fsenav.core.errors import FsenavError
+from fsenav.perception.segmenter import load_segmenter
 from fsenav.policy.base import GoalSelector
+from fsenav.policy.checkpoint import PolicyCheckpointError
 from fsenav.policy.classical import (
     BestCostUtilitySelector,
     NearestFrontierSelector,
     RandomSampleSelector,
 )
+from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
 
 
 class Agent(Protocol):
@@ -38,7 +41,7 @@ SELECTORS: dict[str, Callable[[], GoalSelector]] = {
 }
 """Map-based methods: the goal selector each one plugs into :class:`NavAgent`."""
 
-WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "rl" / "weights"
+WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "policy" / "weights"
 """Where the committed checkpoints of the learned methods live."""
 
 LEARNED: dict[str, Path] = {
@@ -78,9 +81,6 @@ def learned_selector(
         PolicyCheckpointError: the checkpoint is missing (the message says how to train or
             pass one), of another method, or of the wrong shape.
     """
-    from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
-    from fsenav.rl.checkpoint import PolicyCheckpointError
-
     path = Path(checkpoint) if checkpoint is not None else default_checkpoint(method, world)
     if checkpoint is None and not path.is_file():
         raise PolicyCheckpointError(
@@ -115,7 +115,6 @@ def make_agent(
         return RandomWalkAgent(cfg.seed)
     if method not in SELECTORS and method not in LEARNED:
         raise UnknownMethodError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
-    from fsenav.perception.segmenter import load_segmenter
 
     learned = method in LEARNED
     selector = learned_selector(method, checkpoint) if learned else SELECTORS[method]()

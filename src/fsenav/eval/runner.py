@@ -22,11 +22,24 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import torch
 from tqdm import tqdm
 
+from fsenav.agent import AgentConfig
 from fsenav.core.errors import FsenavError
+from fsenav.eval.methods import (
+    LEARNED,
+    METHODS,
+    UnknownMethodError,
+    default_checkpoint,
+    make_agent,
+    needs_semantic_sensor,
+)
 from fsenav.eval.report import markdown_table, summarize, summarize_by
 from fsenav.io.atomic import write_json_atomic, write_text_atomic
+from fsenav.sim.env import EnvConfig, ObjectNavEnv
+from fsenav.sim.episodes import EpisodeFileError, load_split, read_manifest, split_dir
+from fsenav.viz.agent_view import EpisodeRecorder
 
 DEFAULT_DATASET_DIR = Path("data/objectnav")
 """Where a bare split name (``--split val``) is looked up: the committed dataset."""
@@ -97,8 +110,6 @@ def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
 
 def dataset_world(dataset_dir: Path, split: str) -> str:
     """The house generator (world) a split's scene manifest names; ``default`` without one."""
-    from fsenav.sim.episodes import EpisodeFileError, read_manifest, split_dir
-
     try:
         return read_manifest(split_dir(dataset_dir, split)).world
     except EpisodeFileError:
@@ -109,8 +120,6 @@ def resolve_checkpoint(config: EvalConfig, dataset_dir: Path, split: str) -> Pat
     """The policy checkpoint a learned method runs with: ``config.checkpoint``, else the
     committed one of the dataset's world (:func:`fsenav.eval.methods.default_checkpoint`);
     None for the other methods."""
-    from fsenav.eval.methods import LEARNED, default_checkpoint
-
     if config.checkpoint is not None or config.method not in LEARNED:
         return config.checkpoint
     return default_checkpoint(config.method, dataset_world(dataset_dir, split))
@@ -140,12 +149,6 @@ _WORKER: dict[str, Any] = {}
 
 
 def _init_worker(config: EvalConfig, dataset_dir: str, split: str) -> None:
-    import torch
-
-    from fsenav.agent import AgentConfig
-    from fsenav.eval.methods import make_agent, needs_semantic_sensor
-    from fsenav.sim.env import EnvConfig, ObjectNavEnv
-
     torch.set_num_threads(1)
     env_cfg = EnvConfig(
         width_px=config.width_px,
@@ -182,7 +185,6 @@ def _run_one(index: int) -> dict[str, Any]:
 def _recorder(config: EvalConfig, episode_id: str) -> Any:
     if not config.video:
         return None
-    from fsenav.viz.agent_view import EpisodeRecorder
 
     return EpisodeRecorder(config.out_dir / "videos", episode_id)
 
@@ -244,9 +246,6 @@ def _results(
 
 def run_evaluation(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
     """Evaluate ``config.method`` and write the JSONL, summary and table; returns the summary."""
-    from fsenav.eval.methods import METHODS, UnknownMethodError
-    from fsenav.sim.episodes import load_split
-
     if config.method not in METHODS:
         raise UnknownMethodError(f"unknown method {config.method!r}; known: {', '.join(METHODS)}")
     dataset_dir, split = resolve_split(config.split, config.dataset_dir)

@@ -48,6 +48,7 @@ from fsenav.mapping.projection import (
     ProjectionConfig,
     project_frame,
 )
+from fsenav.mapping.synthetic import room_depth, striped_scores
 
 DEFAULT_CELL_M: Final[float] = 0.05
 """Map resolution of the paper and its reference code (5 cm)."""
@@ -432,8 +433,6 @@ def benchmark_mapper(
         ``mapper_ms`` (median), ``mapper_p90_ms``, and the settings: ``frame`` ("WxH"),
         ``local_size_cells``, ``num_categories``, ``num_updates``.
     """
-    from fsenav.mapping.synthetic import room_depth, striped_scores
-
     cfg = config if config is not None else MapperConfig()
     cam = CameraIntrinsics.from_hfov_deg(width_px, height_px, hfov_deg)
     rng = np.random.default_rng(seed)

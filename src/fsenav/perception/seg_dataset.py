@@ -39,10 +39,16 @@ import numpy as np
 import torch
 import torch.nn.functional as F  # noqa: N812
 from numpy.typing import NDArray
+from tqdm import tqdm
 
 from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.core.habitat import CAMERA_HEIGHT_M, HFOV_DEG
+from fsenav.io.atomic import atomic_path, write_json_atomic
+from fsenav.sim.episodes import scene_seeds
+from fsenav.sim.houses import generate_house
+from fsenav.sim.navigability import NavGrid, NavGridConfig
+from fsenav.sim.renderer import Renderer, RendererConfig
 
 if TYPE_CHECKING:
     from fsenav.sim.scene import Scene
@@ -139,8 +145,6 @@ def split_house_seeds(split: str, count: int) -> list[int]:
     Raises:
         FsenavError: an unknown split or a count outside the split's range.
     """
-    from fsenav.sim.episodes import scene_seeds
-
     return [int(s) for s in scene_seeds(split, count)]
 
 
@@ -236,8 +240,6 @@ def render_house_frames(config: SegDatasetConfig, house_seed: int) -> FrameBatch
     Poses come from a stream seeded by ``(config.seed, house_seed)``, so a shard is the same
     whichever order houses are rendered in.
     """
-    from fsenav.sim.houses import generate_house
-
     rng = np.random.default_rng([config.seed, house_seed])
     return render_scene_frames(generate_house(house_seed), config, rng)
 
@@ -252,9 +254,6 @@ def render_scene_frames(
         config: frame size, camera and pose mix.
         rng: the random stream of the poses.
     """
-    from fsenav.sim.navigability import NavGrid, NavGridConfig
-    from fsenav.sim.renderer import Renderer, RendererConfig
-
     nav = NavGrid.from_scene(scene, NavGridConfig())
     centres = np.array([(o.center[0], o.center[2]) for o in scene.objects], np.float64)
     poses = sample_poses(
@@ -300,8 +299,6 @@ def shard_path(out_dir: Path, house_seed: int) -> Path:
 
 def write_shard(path: Path, batch: FrameBatch, house_seed: int) -> None:
     """Write one compressed shard atomically (see the module docstring for its arrays)."""
-    from fsenav.io.atomic import atomic_path
-
     with atomic_path(path, suffix=".npz") as tmp, open(tmp, "wb") as handle:
         np.savez_compressed(
             handle,
@@ -338,8 +335,6 @@ def _meta(config: SegDatasetConfig) -> dict[str, Any]:
 
 def write_meta(out_dir: Path, config: SegDatasetConfig) -> None:
     """Write ``meta.json``, or check that an existing one has the same settings."""
-    from fsenav.io.atomic import write_json_atomic
-
     path = out_dir / "meta.json"
     if path.exists():
         old = json.loads(path.read_text())
@@ -374,8 +369,6 @@ def write_dataset(config: SegDatasetConfig, out_dir: str | Path, progress: bool 
     Returns:
         The folder written.
     """
-    from tqdm import tqdm
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_meta(out, config)

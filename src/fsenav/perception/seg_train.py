@@ -33,6 +33,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F  # noqa: N812
 from numpy.typing import NDArray
+from torch.utils.tensorboard import SummaryWriter
+from tqdm import tqdm
 
 from fsenav.core.categories import CATEGORIES, GOAL_CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
@@ -318,9 +320,6 @@ def train(
             ``out_dir`` is an error (nothing is overwritten by accident).
         progress: show a tqdm bar.
     """
-    from torch.utils.tensorboard import SummaryWriter
-    from tqdm import tqdm
-
     out = Path(out_dir)
     if not resume and (out / "train_state.pt").exists():
         raise FsenavError(f"{out} already holds a training run; pass --resume or another --out")
@@ -470,8 +469,6 @@ def evaluate(
     progress: bool = False,
 ) -> SegEvalResult:
     """IoU of ``segmenter`` on labelled frames (see the module docstring for the rules)."""
-    from tqdm import tqdm
-
     confusion = np.zeros((NUM_CLASSES, NUM_CLASSES), np.int64)
     count = 0
     for frames in tqdm(batches, unit="house", disable=not progress):

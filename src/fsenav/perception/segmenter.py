@@ -51,7 +51,7 @@ from numpy.typing import NDArray
 from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.core.habitat import MAX_DEPTH_M, MIN_DEPTH_M
-from fsenav.perception.rednet import RedNet, RedNetConfig
+from fsenav.perception.rednet import RedNet, RedNetConfig, count_parameters
 
 ScoreArray = NDArray[np.float32]
 
@@ -478,8 +478,6 @@ def benchmark_segmenter(
         ``preset``, ``frame`` ("WxH"), ``threads``, ``device``, ``parameters``, ``median_ms``,
         ``p90_ms``, ``min_ms``, ``repeats``.
     """
-    from fsenav.perception.rednet import count_parameters
-
     previous_threads = torch.get_num_threads()
     torch.set_num_threads(num_threads)
     try:

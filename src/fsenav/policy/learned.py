@@ -4,7 +4,7 @@
   candidates, chosen by the policy from the agent-centred map crop.
 * :class:`LearnedSemExpSelector` (``semexp``): a block of the ``G x G`` goal grid.
 
-Both build the observation and decode the action with :mod:`fsenav.rl.policy_io`, exactly as
+Both build the observation and decode the action with :mod:`fsenav.policy.policy_io`, exactly as
 the training env does, and take the argmax over the valid actions by default.
 """
 
@@ -17,6 +17,8 @@ import numpy as np
 import torch
 
 from fsenav.policy.base import GlobalStepContext, LongTermGoal, NoGoalAvailableError
+from fsenav.policy.checkpoint import load_policy
+from fsenav.policy.policy_io import action_mask, build_observation, decode_action
 
 
 class _LearnedSelector:
@@ -31,8 +33,6 @@ class _LearnedSelector:
         device: str = "cpu",
         methods: Sequence[str] | None = None,
     ) -> None:
-        from fsenav.rl.checkpoint import load_policy
-
         self.loaded = load_policy(checkpoint, methods or self.methods, device)
         self.deterministic = deterministic
         self.last_action: int | None = None
@@ -46,8 +46,6 @@ class _LearnedSelector:
 
     def action(self, context: GlobalStepContext) -> int:
         """The policy's action for ``context`` (masked; argmax unless not deterministic)."""
-        from fsenav.rl.policy_io import action_mask, build_observation
-
         io = self.loaded.io
         obs = build_observation(context, io)
         mask = action_mask(context, io)
@@ -58,8 +56,6 @@ class _LearnedSelector:
         return int(np.asarray(action).reshape(-1)[0])
 
     def select(self, context: GlobalStepContext) -> LongTermGoal:
-        from fsenav.rl.policy_io import decode_action
-
         self.last_action = self.action(context)
         goal = decode_action(self.last_action, context, self.loaded.io)
         if goal is None:

@@ -16,6 +16,7 @@ from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
+import torch
 from numpy.typing import NDArray
 
 from fsenav.agent import AgentConfig, NavAgent
@@ -24,7 +25,7 @@ from fsenav.core.errors import FsenavError
 from fsenav.mapping.semantic_map import MapperConfig
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.classical import RandomSampleSelector
-from fsenav.rl.policy_io import (
+from fsenav.policy.policy_io import (
     Method,
     PolicyIOConfig,
     action_mask,
@@ -32,8 +33,11 @@ from fsenav.rl.policy_io import (
     decode_action,
 )
 from fsenav.rl.reward import CoverageTracker, RewardConfig, StepReward, step_reward
+from fsenav.sim import episodes as ep
 from fsenav.sim.env import EnvConfig, FrameRenderer, ObjectNavEnv
-from fsenav.sim.episodes import ObjectNavEpisode
+from fsenav.sim.episode_generation import generate_scene_episodes
+from fsenav.sim.episodes import ObjectNavEpisode, UnknownSceneError, scene_name_of
+from fsenav.sim.houses import generate_house, world_config
 from fsenav.sim.scene import Scene
 
 EnvPreset = Literal["paper", "cpu", "debug"]
@@ -69,7 +73,7 @@ class GlobalEnvConfig:
     """Everything one :class:`GlobalPolicyEnv` needs (picklable, saved with checkpoints)."""
 
     method: Method = "fse"
-    """``fse``, ``semexp`` or ``fse-no-frontier-map`` (see :mod:`fsenav.rl.policy_io`)."""
+    """``fse``, ``semexp`` or ``fse-no-frontier-map`` (see :mod:`fsenav.policy.policy_io`)."""
     pool: int = 4
     """Max-pooling of the ``L x L`` crop: 480 cells -> 120 (``cpu``) or 240 (``paper``)."""
     semexp_grid: int = 12
@@ -142,9 +146,6 @@ class _HouseLoader:
         self.world = world
 
     def __call__(self, scene_id: str) -> Scene:
-        from fsenav.sim.episodes import UnknownSceneError, scene_name_of
-        from fsenav.sim.houses import generate_house, world_config
-
         name = scene_name_of(scene_id)
         if name not in self.seeds_by_name:
             raise UnknownSceneError(f"scene {name!r} is not one of the generated training houses")
@@ -159,8 +160,6 @@ def load_training_episodes(
     Raises:
         TrainSplitError: ``split`` is ``val`` or ``test``, or no episode was found.
     """
-    from fsenav.sim import episodes as ep
-
     if source.split in FORBIDDEN_SPLITS:
         raise TrainSplitError(
             f"refusing to train on the {source.split!r} split; use 'train' (or 'tune')"
@@ -178,10 +177,6 @@ def load_training_episodes(
 def _generate_episodes(
     source: EpisodeSourceConfig,
 ) -> tuple[list[ObjectNavEpisode], Callable[[str], Scene]]:
-    from fsenav.sim import episodes as ep
-    from fsenav.sim.episode_generation import generate_scene_episodes
-    from fsenav.sim.houses import generate_house, world_config
-
     house_config = world_config(source.world)
     seeds: dict[str, int] = {}
     episodes: list[ObjectNavEpisode] = []
@@ -213,7 +208,7 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
     valid actions (True = valid) and never has zero valid ones: with no valid goal, action 0
     alone is valid and sends the agent to a random explored free cell (or, when there is none,
     lets it turn in place until the next step). An invalid action passed anyway acts like that
-    fallback. Layout: :mod:`fsenav.rl.policy_io`.
+    fallback. Layout: :mod:`fsenav.policy.policy_io`.
 
     ## Observation Space
     ``Dict``: ``map`` (C, P, P) float32 in {0, 1} (the agent-centred crop of the semantic map,
@@ -355,8 +350,6 @@ def make_global_env(
         config: the env settings.
         episodes_dir: overrides ``config.episodes.dataset_dir``.
     """
-    import torch
-
     torch.set_num_threads(1)
     if episodes_dir is not None:
         config = replace(config, episodes=replace(config.episodes, dataset_dir=str(episodes_dir)))

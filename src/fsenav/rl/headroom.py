@@ -27,11 +27,13 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
+import torch
 from numpy.typing import NDArray
 
 from fsenav.core.geometry import episodic_to_world
+from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
+from fsenav.policy.policy_io import valid_action_goals
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, GlobalPolicyEnv
-from fsenav.rl.policy_io import valid_action_goals
 
 Chooser = Literal["top1", "random", "oracle", "policy"]
 CHOOSERS: tuple[Chooser, ...] = ("top1", "random", "oracle", "policy")
@@ -139,8 +141,6 @@ def play_chooser(
         raise ValueError("the top1 chooser needs ranked frontier actions; semexp has a goal grid")
     policy = None
     if chooser == "policy":
-        from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
-
         if config.policy_checkpoint is None:
             raise ValueError("the policy chooser needs HeadroomConfig.policy_checkpoint")
         semexp = config.env.method == "semexp"
@@ -186,8 +186,6 @@ def play_chooser(
 
 
 def _play_in_worker(args: tuple[Chooser, HeadroomConfig]) -> ChooserResult:
-    import torch
-
     torch.set_num_threads(1)
     return play_chooser(*args)
 

@@ -32,8 +32,11 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+import torch
 from numpy.typing import NDArray
+from tqdm import tqdm
 
+from fsenav.core.errors import FsenavError
 from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.rl.headroom import candidate_goal_distances, oracle_action
@@ -251,8 +254,6 @@ _worker_env: GlobalPolicyEnv | None = None
 
 def _init_worker(env_config: GlobalEnvConfig) -> None:
     """Build one env per worker process (its houses are generated once, not per shard)."""
-    import torch
-
     global _worker_env
     torch.set_num_threads(1)
     _worker_env = GlobalPolicyEnv(env_config)
@@ -279,7 +280,6 @@ def collect_shards(
     processes; shards already in ``folder`` are reused, so an interrupted collection resumes
     where it stopped."""
     global _worker_env
-    from tqdm import tqdm
 
     folder.mkdir(parents=True, exist_ok=True)
     sizes = [SHARD_DECISIONS] * (config.decisions // SHARD_DECISIONS)
@@ -349,8 +349,6 @@ def clone_policy(
     ``ranked``: the actions are frontiers best cost-utility first, so the top-1 rule is the
     baseline to report; ``False`` (SemExp's goal grid) leaves the top-1 figures ``nan``.
     """
-    import torch
-
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     n_hold = max(1, round(config.holdout * len(data))) if config.holdout > 0 else 0
@@ -426,8 +424,6 @@ def clone_policy(
 
 def policy_choices(policy: Any, data: DecisionSet, index: NDArray[np.int64]) -> NDArray[np.int64]:
     """(len(index),) an SB3 maskable ``policy``'s most likely valid action on those decisions."""
-    import torch
-
     best = []
     with torch.no_grad():
         for start in range(0, len(index), 256):
@@ -454,8 +450,6 @@ def load_shards(folder: Path, first: int = 0, last: int | None = None) -> Decisi
     Raises:
         FsenavError: no shard in that range.
     """
-    from fsenav.core.errors import FsenavError
-
     paths = sorted(folder.glob("shard*.npz"))[first : None if last is None else last + 1]
     if not paths:
         raise FsenavError(f"{folder}: no decision shards (shard*.npz) in range {first}..{last}")

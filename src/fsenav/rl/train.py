@@ -37,16 +37,21 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 import torch
+from sb3_contrib import MaskablePPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 from tqdm import tqdm
 
 from fsenav.core.errors import FsenavError
 from fsenav.io.atomic import write_json_atomic
-from fsenav.rl.checkpoint import DEFAULT_MAX_MB, export_policy
+from fsenav.policy.architecture import policy_class, policy_kwargs
+from fsenav.policy.checkpoint import DEFAULT_MAX_MB, export_policy
+from fsenav.policy.networks import PolicyNetConfig
+from fsenav.policy.policy_io import Method
+from fsenav.rl.curves import plot_learning_curves
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, make_global_env
-from fsenav.rl.imitation import ImitationConfig
-from fsenav.rl.networks import PolicyNetConfig
-from fsenav.rl.policy_io import Method
+from fsenav.rl.imitation import ImitationConfig, warm_start
 
 Preset = Literal["paper", "cpu", "debug"]
 MONITOR_KEYS = ("success", "spl", "episode_frames")
@@ -203,8 +208,6 @@ def _paths(out: Path) -> dict[str, Path]:
 
 def make_vec_env(config: TrainConfig, seed: int) -> Any:
     """``VecMonitor(SubprocVecEnv([GlobalPolicyEnv] * workers))``, seeded ``seed + k``."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
-
     fns: list[Callable[[], gym.Env[Any, Any]]] = [
         partial(make_global_env, config.env) for _ in range(config.workers)
     ]
@@ -221,11 +224,9 @@ def make_vec_env(config: TrainConfig, seed: int) -> Any:
 
 
 def _new_model(config: TrainConfig, venv: Any) -> Any:
-    from sb3_contrib import MaskablePPO
-
     ppo = config.ppo
     return MaskablePPO(
-        config.net.policy_class(),
+        policy_class(config.net),
         venv,
         learning_rate=ppo.learning_rate,
         n_steps=ppo.n_steps,
@@ -237,7 +238,7 @@ def _new_model(config: TrainConfig, venv: Any) -> Any:
         ent_coef=ppo.ent_coef,
         vf_coef=ppo.vf_coef,
         max_grad_norm=ppo.max_grad_norm,
-        policy_kwargs=config.net.policy_kwargs(),
+        policy_kwargs=policy_kwargs(config.net),
         seed=config.seed,
         device=config.device,
         verbose=0,
@@ -340,8 +341,6 @@ def _check_resume(config: TrainConfig) -> TrainState:
 
 def _warm_start(model: Any, config: TrainConfig) -> None:
     """Clone the oracle into the fresh model (:mod:`fsenav.rl.imitation`); prints its figures."""
-    from fsenav.rl.imitation import warm_start
-
     report = warm_start(
         model.policy,
         config.env,
@@ -365,9 +364,6 @@ def _warm_start(model: Any, config: TrainConfig) -> None:
 
 def train(config: TrainConfig, resume: bool = False) -> TrainState:
     """Train (or continue) until ``config.frames`` frames; returns the final state."""
-    from sb3_contrib import MaskablePPO
-    from stable_baselines3.common.logger import configure
-
     torch.set_num_threads(1)
     paths = _paths(config.out)
     if not resume and paths["latest"].exists():
@@ -404,7 +400,6 @@ def train(config: TrainConfig, resume: bool = False) -> TrainState:
         )
     finally:
         venv.close()
-    from fsenav.rl.curves import plot_learning_curves
 
     plot_learning_curves(config.out)
     return state

@@ -32,7 +32,7 @@ from fsenav.core.habitat import (
     MAX_EPISODE_STEPS,
     MIN_DEPTH_M,
 )
-from fsenav.eval import metrics
+from fsenav.sim import metrics
 from fsenav.sim.episodes import DatasetSceneLoader, ObjectNavEpisode, load_split
 from fsenav.sim.kinematics import (
     NUM_ACTIONS,
@@ -44,7 +44,7 @@ from fsenav.sim.kinematics import (
 )
 from fsenav.sim.navigability import DistanceField, NavGrid, NavGridConfig
 from fsenav.sim.noise import DepthNoiseConfig, apply_depth_noise
-from fsenav.sim.renderer import RenderedFrame
+from fsenav.sim.renderer import RenderedFrame, Renderer, RendererConfig
 from fsenav.sim.scene import Scene
 
 Observation = dict[str, Any]
@@ -367,8 +367,6 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
 
     def _get_renderer(self) -> FrameRenderer:
         if self._renderer is None:
-            from fsenav.sim.renderer import Renderer, RendererConfig
-
             cfg = self.config
             self._renderer = Renderer(
                 RendererConfig(

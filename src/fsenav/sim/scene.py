@@ -19,6 +19,8 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from fsenav.core.categories import category_id
+
 STRUCTURE_INSTANCE_ID = 0
 """Instance id of walls, floors, ceilings and door frames (no object category)."""
 
@@ -216,8 +218,6 @@ class Scene:
 
     def instance_to_category_ids(self) -> NDArray[np.int32]:
         """Lookup table: ``table[instance_id]`` is the 1-based category id (0 for structure)."""
-        from fsenav.core.categories import category_id
-
         size = max([o.instance_id for o in self.objects], default=0) + 1
         table = np.zeros(size, dtype=np.int32)
         for obj in self.objects:

@@ -11,19 +11,16 @@ linear value head (``net_arch = dict(pi=[], vf=[])``).
 Presets (:meth:`PolicyNetConfig.preset`): ``paper`` (~16 M parameters at 24x240x240: the
 2048-d layer holds most of them), ``cpu`` (a narrower net for 120x120 inputs, ~0.4 M), and
 ``debug`` (tests). Any preset can add the candidate-context head
-(:meth:`PolicyNetConfig.with_candidate_context`, :mod:`fsenav.rl.candidate_context`; not in the
-paper), which scores each frontier from the map around it. :func:`benchmark_policy` times one
-decision.
+(:meth:`PolicyNetConfig.with_candidate_context`, :mod:`fsenav.policy.candidate_context`; not in the
+paper), which scores each frontier from the map around it. :mod:`fsenav.policy.architecture` turns a
+config into an SB3 policy.
 """
 
 from __future__ import annotations
 
-import statistics
-import time
 from dataclasses import dataclass, replace
-from typing import Any, Literal
+from typing import Literal
 
-import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
@@ -55,7 +52,7 @@ class PolicyNetConfig:
     """The two shared fully connected layers before the actor and critic heads."""
     context_radii: tuple[int, ...] = ()
     """Box half-widths (policy-input cells) of the candidate-context head
-    (:mod:`fsenav.rl.candidate_context`, not in the paper); empty: the paper's linear actor."""
+    (:mod:`fsenav.policy.candidate_context`, not in the paper); empty: the paper's linear actor."""
     context_hidden: tuple[int, ...] = (128, 64)
     """Hidden layers of the candidate-context head's scoring MLP."""
     num_candidates: int = 4
@@ -95,33 +92,6 @@ class PolicyNetConfig:
         when the candidate-context head is on)."""
         trunk = self.shared_dims[-1] if self.shared_dims else self.feature_dim + 2 * self.embed_dim
         return trunk + (self.num_candidates if self.context_radii else 0)
-
-    def policy_class(self) -> type[Any]:
-        """The SB3 policy class: MaskablePPO's multi-input actor-critic, or
-        :class:`~fsenav.rl.candidate_context.CandidateScoringPolicy` with the context head."""
-        if self.context_radii:
-            from fsenav.rl.candidate_context import CandidateScoringPolicy
-
-            return CandidateScoringPolicy
-        from sb3_contrib.common.maskable.policies import MaskableMultiInputActorCriticPolicy
-
-        return MaskableMultiInputActorCriticPolicy
-
-    def policy_kwargs(self) -> dict[str, Any]:
-        """``policy_kwargs`` for :meth:`policy_class`."""
-        extractor: type[BaseFeaturesExtractor] = MapFeaturesExtractor
-        if self.context_radii:
-            from fsenav.rl.candidate_context import CandidateContextExtractor
-
-            extractor = CandidateContextExtractor
-        return {
-            "features_extractor_class": extractor,
-            "features_extractor_kwargs": {"net": self},
-            "net_arch": {"pi": [], "vf": []},
-            "activation_fn": nn.ReLU,
-            "normalize_images": False,
-            "optimizer_kwargs": {"eps": 1e-5},
-        }
 
 
 def _conv_stack(in_channels: int, config: PolicyNetConfig) -> nn.Sequential:
@@ -184,65 +154,3 @@ class MapFeaturesExtractor(BaseFeaturesExtractor):
 def count_parameters(module: nn.Module) -> int:
     """Trainable parameters of ``module``."""
     return sum(p.numel() for p in module.parameters() if p.requires_grad)
-
-
-def build_policy(
-    observation_space: spaces.Dict,
-    action_space: spaces.Discrete,
-    net: PolicyNetConfig,
-    device: str = "cpu",
-) -> Any:
-    """A bare MaskablePPO actor-critic policy (for inference and benchmarks), in eval mode.
-
-    Raises:
-        FsenavError: the candidate-context head on an action space that is not its candidates.
-    """
-    if net.context_radii and int(action_space.n) != net.num_candidates:
-        raise FsenavError(
-            f"the candidate-context head scores {net.num_candidates} frontiers; the action space "
-            f"has {action_space.n} actions (use it with --method fse)"
-        )
-    policy = net.policy_class()(
-        observation_space, action_space, lambda _: 0.0, **net.policy_kwargs()
-    )
-    return policy.to(torch.device(device)).eval()
-
-
-def benchmark_policy(
-    net: PolicyNetConfig,
-    observation_space: spaces.Dict,
-    action_space: spaces.Discrete,
-    repeats: int = 30,
-    threads: int = 1,
-    seed: int = 0,
-) -> dict[str, float | int | str]:
-    """Median wall time of one masked deterministic decision (``policy.predict``) on CPU.
-
-    Returns:
-        ``policy_ms`` (median), ``policy_p90_ms``, ``parameters``, ``preset``, ``threads``.
-    """
-    previous = torch.get_num_threads()
-    torch.set_num_threads(threads)
-    try:
-        policy = build_policy(observation_space, action_space, net)
-        rng = np.random.default_rng(seed)
-        obs = {k: v for k, v in observation_space.sample().items()}
-        obs["map"] = (rng.random(obs["map"].shape) < 0.1).astype(np.float32)
-        mask = np.ones(int(action_space.n), bool)
-        mask[1::2] = False
-        times = []
-        for k in range(repeats + 3):
-            t0 = time.perf_counter()
-            policy.predict(obs, deterministic=True, action_masks=mask)
-            if k >= 3:
-                times.append(1e3 * (time.perf_counter() - t0))
-    finally:
-        torch.set_num_threads(previous)
-    times.sort()
-    return {
-        "policy_ms": statistics.median(times),
-        "policy_p90_ms": times[int(0.9 * (len(times) - 1))],
-        "parameters": count_parameters(policy),
-        "preset": net.name,
-        "threads": threads,
-    }

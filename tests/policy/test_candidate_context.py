@@ -13,12 +13,13 @@ import torch
 
 from fsenav.core.categories import GOAL_CATEGORIES, category_id, map_channel
 from fsenav.core.errors import FsenavError
-from fsenav.rl.candidate_context import CandidateScoringPolicy, box_context, candidate_cells
-from fsenav.rl.checkpoint import export_policy, load_policy
+from fsenav.policy.architecture import build_policy
+from fsenav.policy.candidate_context import CandidateScoringPolicy, box_context, candidate_cells
+from fsenav.policy.checkpoint import export_policy, load_policy
+from fsenav.policy.networks import PolicyNetConfig
+from fsenav.policy.policy_io import PolicyIOConfig
 from fsenav.rl.global_env import GlobalEnvConfig
 from fsenav.rl.imitation import DecisionSet, ImitationConfig, clone_policy
-from fsenav.rl.networks import PolicyNetConfig, build_policy
-from fsenav.rl.policy_io import PolicyIOConfig
 from fsenav.rl.train import TrainConfig, TrainError
 
 IO = PolicyIOConfig(method="fse", local_size_cells=160, pool=4)

@@ -4,12 +4,12 @@ Not in the paper. The paper's network sees the 4 candidates only as one-cell dot
 map channels; its convolutions must learn to relate a dot to the furniture metres away, and from
 a few thousand oracle decisions they do not (zoned world, RESULTS.md: held-out regret 2.43 m
 against the top-1 rule's 2.64 m, while a linear model on hand-made per-candidate features reached
-1.95 m). This head keeps the paper's trunk (:class:`~fsenav.rl.networks.MapFeaturesExtractor`)
+1.95 m). This head keeps the paper's trunk (:class:`~fsenav.policy.networks.MapFeaturesExtractor`)
 and adds, for each candidate ``k``:
 
 * its **context**: for every non-frontier map channel (obstacle, explored, the 16 categories,
   current location, visited) and every box half-width ``r`` of
-  :attr:`~fsenav.rl.networks.PolicyNetConfig.context_radii` (policy-input cells), the count of
+  :attr:`~fsenav.policy.networks.PolicyNetConfig.context_radii` (policy-input cells), the count of
   set cells in the ``(2r + 1)^2`` box centred on the candidate, as
   ``log1p(count) / log1p((2r + 1)^2)`` in [0, 1] (integral images: O(1) per box), the same at
   the agent (the crop's centre), and the candidate's offset from the agent, its rank and whether
@@ -27,7 +27,7 @@ linear head over all of it, so MaskablePPO, masking and checkpoints work unchang
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import torch
 from gymnasium import spaces
@@ -36,10 +36,7 @@ from torch import nn
 from torch.nn import functional
 
 from fsenav.core.errors import FsenavError
-from fsenav.rl.networks import MapFeaturesExtractor
-
-if TYPE_CHECKING:
-    from fsenav.rl.networks import PolicyNetConfig
+from fsenav.policy.networks import MapFeaturesExtractor, PolicyNetConfig
 
 GEOMETRY_FEATURES = 3
 """Per candidate: row and column offset from the agent (fractions of half the crop), drawn."""

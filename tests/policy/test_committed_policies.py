@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from fsenav.rl.checkpoint import load_policy
-from fsenav.rl.policy_io import METHODS
+from fsenav.policy.checkpoint import load_policy
+from fsenav.policy.policy_io import METHODS
 
-WEIGHTS = Path(__file__).resolve().parents[2] / "src" / "fsenav" / "rl" / "weights"
+WEIGHTS = Path(__file__).resolve().parents[2] / "src" / "fsenav" / "policy" / "weights"
 SHIPPED = sorted(WEIGHTS.glob("*.pt"))
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fsenav.eval.metrics import path_length_m, soft_spl, spl, success
+from fsenav.sim.metrics import path_length_m, soft_spl, spl, success
 
 
 def test_success_needs_stop_and_distance_below_threshold() -> None:

@@ -1,8 +1,8 @@
 """Shipping a trained global policy: fp16 export and checked loading.
 
 An exported checkpoint is one ``torch.save`` file holding ``format``, ``version``, ``method``,
-``io`` (:class:`~fsenav.rl.policy_io.PolicyIOConfig` fields), ``net``
-(:class:`~fsenav.rl.networks.PolicyNetConfig` fields), ``config`` (the resolved training
+``io`` (:class:`~fsenav.policy.policy_io.PolicyIOConfig` fields), ``net``
+(:class:`~fsenav.policy.networks.PolicyNetConfig` fields), ``config`` (the resolved training
 config, for the record) and ``state_dict`` (the SB3 policy's tensors, floating ones in fp16).
 Every failure to load names the file and what was expected, on one line.
 """
@@ -18,8 +18,9 @@ from typing import Any
 import torch
 
 from fsenav.core.errors import FsenavError
-from fsenav.rl.networks import PolicyNetConfig, build_policy
-from fsenav.rl.policy_io import PolicyIOConfig
+from fsenav.policy.architecture import build_policy
+from fsenav.policy.networks import PolicyNetConfig
+from fsenav.policy.policy_io import PolicyIOConfig
 
 FORMAT = "fsenav-global-policy"
 VERSION = 1
