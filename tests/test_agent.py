@@ -11,7 +11,8 @@ import pytest
 from fsenav.agent import AgentConfig, NavAgent, RandomWalkAgent
 from fsenav.core.observations import ObservationFieldError
 from fsenav.perception.segmenter import GroundTruthSegmenter
-from fsenav.policy.classical import NearestFrontierSelector
+from fsenav.policy.base import GoalSelector
+from fsenav.policy.classical import BestCostUtilitySelector, NearestFrontierSelector
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episodes import load_split
 
@@ -155,3 +156,46 @@ def test_goal_is_excluded_when_reached_and_the_query_is_pure(env: ObjectNavEnv) 
         if terminated or truncated:
             break
     assert reached >= 1
+
+
+PINNED_ACTIONS: dict[tuple[str, int], str] = {
+    (
+        "frontier",
+        0,
+    ): "311311311131213112131222222111111113121312131212222311121312131213112131121110",
+    ("frontier", 1): (
+        "3111312131211213333111222222212211131222111212222221111111112131233333311111112211"
+        "111111111213121211113121131211211111111121310"
+    ),
+    ("fse-no-policy", 0): "311311222111111111121312112222213111111111111113121110",
+    ("fse-no-policy", 1): (
+        "3111312131211213333331311112331131211312122222211111111211333122212233111121311213"
+        "1121312211312113121131211211111111213110"
+    ),
+}
+"""Habitat action ids (0 STOP, 1 forward, 2 left, 3 right) of whole val episodes 0 and 1,
+recorded before the agent's per-episode state and frontier pipeline were split out."""
+
+PINNED_SELECTORS: dict[str, type[GoalSelector]] = {
+    "frontier": NearestFrontierSelector,
+    "fse-no-policy": BestCostUtilitySelector,
+}
+
+
+@pytest.mark.parametrize(("method", "index"), sorted(PINNED_ACTIONS))
+def test_pinned_action_sequences(env: ObjectNavEnv, method: str, index: int) -> None:
+    """With ground-truth segmentation and seed 0, the frontier and fse-no-policy agents take
+    exactly the recorded actions until their episode ends (a refactoring guard: any change of
+    map, frontiers, exclusions or planning shows up as another sequence)."""
+    agent = NavAgent(
+        PINNED_SELECTORS[method](), GroundTruthSegmenter(), AgentConfig(downsample=1, **SIZE)
+    )
+    obs, _ = env.reset(options={"episode_index": index})
+    agent.reset(seed=0)
+    actions = []
+    for _ in range(150):
+        actions.append(agent.act(obs))
+        obs, _, terminated, truncated, _ = env.step(actions[-1])
+        if terminated or truncated:
+            break
+    assert "".join(map(str, actions)) == PINNED_ACTIONS[(method, index)]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import warnings
 from dataclasses import replace
 
@@ -158,3 +159,50 @@ def test_max_pool_keeps_every_blocks_maximum() -> None:
     for c, i, j in [(0, 0, 0), (1, 3, 5), (2, 2, 1)]:
         assert pooled[c, i, j] == maps[c, 4 * i : 4 * i + 4, 4 * j : 4 * j + 4].max()
     assert max_pool(maps, 1) is maps
+
+
+PINNED_ROLLOUTS: dict[str, tuple[tuple[int, ...], list[int], float, str]] = {
+    "fse": (
+        (3, 8, 13, 21),
+        [14, 8, 14, 4, 21, 3, 16, 15, 5, 12, 9, 1, 22, 8, 18, 19, 12, 11, 25, 20, 24, 8, 7, 10]
+        + [7, 25, 25, 25, 1],
+        25.849714,
+        "023374806ba5bdba",
+    ),
+    "semexp": ((4, 9), [25, 21, 25, 1, 18, 10, 25, 25, 24], 12.713316, "41fe6166c1eb5c00"),
+}
+"""Per method: reset seeds, frames of every step, the summed reward and a digest of every
+observation, mask, action, reward, reward term and episode end, recorded before the env
+drove the agent through a goal selector."""
+
+
+@pytest.mark.parametrize("method", sorted(PINNED_ROLLOUTS))
+def test_pinned_rollouts(debug_config: GlobalEnvConfig, method: str) -> None:
+    """Whole debug episodes (seeded resets, seeded random valid actions) give exactly the
+    recorded observations, masks, rewards and episode ends (a refactoring guard)."""
+    seeds, expected_frames, expected_reward, expected_digest = PINNED_ROLLOUTS[method]
+    env = GlobalPolicyEnv(replace(debug_config, method=method))
+    digest = hashlib.sha256()
+    frames: list[int] = []
+    total = 0.0
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        for _ in range(30):
+            mask = env.action_masks()
+            digest.update(obs["map"].tobytes())
+            digest.update(mask.tobytes())
+            digest.update(repr((int(obs["goal"]), int(obs["orientation"]))).encode())
+            action = int(rng.choice(np.flatnonzero(mask)))
+            obs, reward, term, trunc, info = env.step(action)
+            terms = sorted(info["reward_terms"].items())
+            digest.update(repr((action, reward, term, trunc, info["frames"], terms)).encode())
+            frames.append(info["frames"])
+            total += reward
+            if term or trunc:
+                break
+        digest.update(obs["map"].tobytes())
+    env.close()
+    assert frames == expected_frames
+    assert round(total, 6) == expected_reward
+    assert digest.hexdigest()[:16] == expected_digest
