@@ -1,4 +1,5 @@
-"""Frontier map (paper III.C): extraction and clustering, cost-utility scoring, top-k channels."""
+"""Frontier map (paper III.C): extraction and clustering, cost-utility scoring, top-k channels,
+and the pipeline of one global step with its excluded goals."""
 
 from fsenav.frontier.candidates import (
     FrontierCandidates,
@@ -15,6 +16,12 @@ from fsenav.frontier.extraction import (
     RankBy,
     extract_frontiers,
 )
+from fsenav.frontier.pipeline import (
+    GlobalStepFrontiers,
+    exclude_disk,
+    exclusion_radius_cells,
+    global_step_frontiers,
+)
 from fsenav.frontier.scoring import (
     NoFrontierError,
     ScoredFrontier,
@@ -30,13 +37,17 @@ __all__ = [
     "FrontierCluster",
     "FrontierConfig",
     "FrontierInputError",
+    "GlobalStepFrontiers",
     "NoFrontierError",
     "RankBy",
     "ScoredFrontier",
     "benchmark_frontier",
     "compute_frontier_candidates",
+    "exclude_disk",
+    "exclusion_radius_cells",
     "extract_frontiers",
     "frontier_candidates",
+    "global_step_frontiers",
     "nearest_frontier",
     "rank_frontiers",
     "score_frontiers",
