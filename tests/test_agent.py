@@ -141,16 +141,16 @@ def test_goal_is_excluded_when_reached_and_the_query_is_pure(env: ObjectNavEnv) 
     reached = 0
     for _ in range(300):
         agent.observe(obs)
-        before = agent._excluded.copy()
+        before = agent.state.excluded_global.copy()
         first = agent.needs_global_goal()
         assert agent.needs_global_goal() == first
-        assert np.array_equal(before, agent._excluded)
+        assert np.array_equal(before, agent.state.excluded_global)
         action = agent.decide()
         snap = agent.snapshot
         goal = snap.goal
         if snap.plan is not None and snap.plan.reached_goal and goal and goal.kind != "object":
             i, j = goal.cells_global_ij[0]
-            assert agent._excluded[i, j]
+            assert agent.state.excluded_global[i, j]
             reached += 1
         obs, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
@@ -199,3 +199,31 @@ def test_pinned_action_sequences(env: ObjectNavEnv, method: str, index: int) -> 
         if terminated or truncated:
             break
     assert "".join(map(str, actions)) == PINNED_ACTIONS[(method, index)]
+
+
+def test_a_requested_goal_comes_from_the_selector_unless_the_target_is_seen(
+    env: ObjectNavEnv,
+) -> None:
+    """A host's request for a new goal at every step makes each decision ask the selector
+    (a frontier goal, chosen at age 0) until the target is on the map; from then on the
+    request is refused and the agent heads for the object."""
+    agent = _frontier_agent()
+    obs, _ = env.reset(options={"episode_index": EASY})
+    agent.reset(seed=0)
+    refused = 0
+    for _ in range(150):
+        agent.observe(obs)
+        requested = agent.request_new_goal()
+        assert agent.needs_global_goal() or not requested
+        action = agent.decide()
+        goal = agent.snapshot.goal
+        assert goal is not None
+        if requested:
+            assert goal.kind != "object" and agent.state.goal_age == 1
+        else:
+            assert goal.kind == "object"
+            refused += 1
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert refused >= 1

@@ -16,6 +16,13 @@ One step (paper III.C-III.D):
    goal was reached or became unreachable, the goal selector picks a long-term goal from the
    frontier candidates;
 6. the Fast Marching local planner turns the goal into one discrete action.
+
+What the agent knows about the current episode lives in one :class:`EpisodeState`, replaced
+at each ``reset()``; the frontiers a selector sees come from
+:func:`fsenav.frontier.global_step_frontiers`, which also drops the goals already reached or
+found unreachable. A host that runs its own global steps (the global-policy training env)
+plugs in its own goal selector and drives ``act()`` in its two halves, :meth:`NavAgent.observe`
+and :meth:`NavAgent.decide`.
 """
 
 from __future__ import annotations
@@ -39,7 +46,12 @@ from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
 from fsenav.core.grid import shift_cells
 from fsenav.core.habitat import FRAME_HEIGHT_PX, FRAME_WIDTH_PX, HFOV_DEG, MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.core.observations import ObservationSpec, check_observations
-from fsenav.frontier import FrontierConfig, extract_frontiers, frontier_candidates, score_frontiers
+from fsenav.frontier import (
+    FrontierConfig,
+    exclude_disk,
+    exclusion_radius_cells,
+    global_step_frontiers,
+)
 from fsenav.mapping import MapperConfig, SemanticMapper
 from fsenav.perception.segmenter import Segmenter
 from fsenav.planning import (
@@ -136,11 +148,69 @@ def _largest_component(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
     return np.argwhere(labels == best).astype(np.int64)
 
 
+@dataclass(eq=False)
+class EpisodeState:
+    """Everything :class:`NavAgent` knows about the current episode (a fresh one per reset).
+
+    Attributes:
+        rng: the episode's random generator (selectors draw from it through the context).
+        excluded_global: (G, G) bool global cells around reached or unreachable exploration
+            goals, never offered again (:func:`fsenav.frontier.exclude_disk`).
+        candidates_global_ij: (k, 2) global cells of the last global step's frontier
+            candidates (-1 = none).
+        candidates_mask: (k,) their validity.
+        step: low-level decisions taken.
+        goal: the current long-term goal, if any.
+        goal_age: decisions since the goal was chosen.
+        goal_requested: a host asked for a new goal at the next decision
+            (:meth:`NavAgent.request_new_goal`).
+        prev_pose: the pose of the last decision (with ``last_action``, what the planner's
+            collision check compares the next pose with).
+        last_action: the last action returned.
+        plan: the last local-planner decision.
+        trajectory_xy: map-frame ``(x, y)`` metres of every observed pose.
+        pose_now: the pose of an observation not yet decided on (None after a decision).
+        category_id: 1-based id of the target category.
+        map_version: observations fused so far (what the cached context belongs to).
+        context: the cached context of the selectors.
+        context_version: the ``map_version`` of ``context`` (-1 = none).
+    """
+
+    rng: np.random.Generator
+    excluded_global: NDArray[np.bool_]
+    candidates_global_ij: NDArray[np.int64]
+    candidates_mask: NDArray[np.bool_]
+    step: int = 0
+    goal: LongTermGoal | None = None
+    goal_age: int = 0
+    goal_requested: bool = False
+    prev_pose: Pose2D | None = None
+    last_action: int | None = None
+    plan: PlanStep | None = None
+    trajectory_xy: list[tuple[float, float]] = field(default_factory=list)
+    pose_now: Pose2D | None = None
+    category_id: int = 0
+    map_version: int = 0
+    context: GlobalStepContext | None = None
+    context_version: int = -1
+
+    @classmethod
+    def fresh(cls, seed: int, global_size_cells: int, top_k: int) -> EpisodeState:
+        """The state at an episode's start: nothing observed, nothing excluded, no goal."""
+        return cls(
+            rng=np.random.default_rng(seed),
+            excluded_global=np.zeros((global_size_cells, global_size_cells), bool),
+            candidates_global_ij=np.full((top_k, 2), -1, np.int64),
+            candidates_mask=np.zeros(top_k, bool),
+        )
+
+
 class NavAgent:
     """The map-based ObjectNav agent (habitat.Agent interface).
 
     Args:
-        selector: picks long-term goals (a baseline of :mod:`fsenav.policy` or a learned one).
+        selector: picks long-term goals (a baseline of :mod:`fsenav.policy`, a learned one,
+            or a host's, as the global-policy training env does).
         segmenter: turns observations into per-category scores.
         config: the agent's settings.
     """
@@ -155,13 +225,16 @@ class NavAgent:
         self.planner = LocalPlanner(self.config.planner)
         self._intrinsics = self.config.processing_intrinsics
         self._fallback = RandomSampleSelector()
+        self._exclusion_radius_cells = exclusion_radius_cells(
+            self.config.reached_goal_exclusion_m, self.config.mapper.cell_m
+        )
         self._episodes = 0
         self.reset()
 
     # ------------------------------------------------------------------ habitat.Agent API
 
     def reset(self, seed: int | None = None) -> None:
-        """Start a new episode: empty map, no goal, fresh collision map.
+        """Start a new episode: empty map, fresh collision map, a fresh :class:`EpisodeState`.
 
         Args:
             seed: seed of this episode's random choices; by default ``config.seed`` plus the
@@ -171,24 +244,10 @@ class NavAgent:
         self.planner.reset(self.mapper.global_grid)
         self.selector.reset()
         episode_seed = self.config.seed + self._episodes if seed is None else seed
-        self.rng = np.random.default_rng(episode_seed)
         self._episodes += 1
-        self._step = 0
-        self._goal: LongTermGoal | None = None
-        self._goal_age = 0
-        self._prev_pose: Pose2D | None = None
-        self._last_action: int | None = None
-        self._plan: PlanStep | None = None
-        self._cands_global_ij = np.full((self.config.frontier.top_k, 2), -1, np.int64)
-        self._cands_mask = np.zeros(self.config.frontier.top_k, bool)
-        self._trajectory: list[tuple[float, float]] = []
-        self._pose_now: Pose2D | None = None
-        self._cat_id = 0
-        self._map_version = 0
-        self._context: GlobalStepContext | None = None
-        self._context_version = -1
-        g = self.config.mapper.global_size_cells
-        self._excluded = np.zeros((g, g), bool)
+        self.state = EpisodeState.fresh(
+            episode_seed, self.config.mapper.global_size_cells, self.config.frontier.top_k
+        )
 
     def act(self, observations: Mapping[str, np.ndarray]) -> int:
         """One discrete action (Habitat id) for the current observation.
@@ -198,14 +257,15 @@ class NavAgent:
         self.observe(observations)
         return self.decide()
 
-    # ------------------------------------------------------------------ driven from outside
+    # ------------------------------------------------------------------ act() in two halves
 
     def observe(self, observations: Mapping[str, np.ndarray]) -> None:
         """Steps 1-4 of :meth:`act`: check, segment and fuse one observation into the map.
 
-        A host that chooses long-term goals itself (the global-policy training env) calls
-        ``observe``, then reads :meth:`needs_global_goal` / :meth:`global_step_context`,
-        may call :meth:`set_long_term_goal`, and finally :meth:`decide`.
+        A host that runs its own global steps (the global-policy training env) calls
+        ``observe``, reads :meth:`global_step_context` / :meth:`needs_global_goal`, may call
+        :meth:`request_new_goal`, and then :meth:`decide`; the goals themselves always come
+        from the agent's selector.
         """
         spec = self.config.observation_spec
         check_observations(observations, spec)
@@ -214,15 +274,16 @@ class NavAgent:
             np.asarray(observations["gps"]).reshape(-1),
             float(np.asarray(observations["compass"]).reshape(-1)[0]),
         )
-        if self._prev_pose is not None and self._last_action is not None:
-            self.planner.observe_step(self._prev_pose, pose, self._last_action)
+        state = self.state
+        if state.prev_pose is not None and state.last_action is not None:
+            self.planner.observe_step(state.prev_pose, pose, state.last_action)
         scores = self.segmenter.segment(small)
         self.mapper.update(self._depth_metres(small["depth"]), scores, pose, self._intrinsics)
-        self._trajectory.append((pose.x_m, pose.y_m))
+        state.trajectory_xy.append((pose.x_m, pose.y_m))
         task = int(np.asarray(observations["objectgoal"]).reshape(-1)[0])
-        self._pose_now = pose
-        self._cat_id = category_id(goal_category_name(task))
-        self._map_version += 1
+        state.pose_now = pose
+        state.category_id = category_id(goal_category_name(task))
+        state.map_version += 1
 
     def decide(self) -> int:
         """Steps 5-6 of :meth:`act` on the last observed map: the next discrete action.
@@ -231,11 +292,12 @@ class NavAgent:
             RuntimeError: :meth:`observe` was not called since the last decision.
         """
         pose = self._require_observed()
-        action = self._decide(self._cat_id, pose)
-        self._prev_pose, self._last_action = pose, int(action)
-        self._pose_now = None
-        self._step += 1
-        self._goal_age += 1
+        state = self.state
+        action = self._decide(state.category_id, pose)
+        state.prev_pose, state.last_action = pose, int(action)
+        state.pose_now = None
+        state.step += 1
+        state.goal_age += 1
         return int(action)
 
     def needs_global_goal(self) -> bool:
@@ -243,35 +305,44 @@ class NavAgent:
 
         False while the target category is on the map (the agent then heads for it whatever
         the selector says, paper III.D); otherwise True when there is no goal, the goal was
-        reached, or ``global_step_interval`` decisions have passed since it was set.
+        reached, ``global_step_interval`` decisions have passed since it was set, or a new
+        one was requested.
         """
         self._require_observed()
-        return self._object_goal(self._cat_id) is None and self._needs_new_goal()
+        return self._object_goal(self.state.category_id) is None and self._needs_new_goal()
 
-    def target_on_map(self) -> bool:
-        """Whether the target category is on the local map (the agent heads for it)."""
+    def request_new_goal(self) -> bool:
+        """Make the next :meth:`decide` ask the selector for a new goal, however young the
+        current one (a host's own global step); idempotent until that decision.
+
+        Returns:
+            Whether the selector will be asked: False while the target category is on the
+            map (the agent heads for it, paper III.D), and the request is then dropped.
+        """
         self._require_observed()
-        return self._object_goal(self._cat_id) is not None
+        self.state.goal_requested = self._object_goal(self.state.category_id) is None
+        return self.state.goal_requested
 
     def global_step_context(self) -> GlobalStepContext:
         """What a goal selector sees now: local map, frontiers, top-k candidates (cached per
         observation, so a host and :meth:`decide` share one frontier computation)."""
         pose = self._require_observed()
-        if self._context is not None and self._context_version == self._map_version:
-            return self._context
+        state = self.state
+        if state.context is not None and state.context_version == state.map_version:
+            return state.context
         explored, obstacle = self._local_masks()
         agent_ij = self.mapper.agent_local_ij()
-        cfg = self.config.frontier
-        clusters = extract_frontiers(explored, obstacle, cfg)
-        scored = [
-            f
-            for f in score_frontiers(clusters, explored, obstacle, agent_ij, cfg)
-            if not self._is_excluded(f.candidate_ij)
-        ]
-        cands = frontier_candidates(scored, explored.shape, cfg.top_k, "cost_utility")
-        self._cands_global_ij = shift_cells(cands.cells_ij, self.mapper.local_offset_ij, +1)
-        self._cands_mask = cands.mask.copy()
-        self._context = GlobalStepContext(
+        frontiers = global_step_frontiers(
+            explored,
+            obstacle,
+            agent_ij,
+            self.mapper.local_offset_ij,
+            state.excluded_global,
+            self.config.frontier,
+        )
+        state.candidates_global_ij = frontiers.candidates_global_ij
+        state.candidates_mask = frontiers.candidates.mask.copy()
+        state.context = GlobalStepContext(
             local_map=self.mapper.local_map,
             explored=explored,
             obstacle=obstacle,
@@ -279,40 +350,31 @@ class NavAgent:
             local_offset_ij=self.mapper.local_offset_ij,
             agent_local_ij=agent_ij,
             agent_yaw_rad=pose.yaw_rad,
-            goal_category_id=self._cat_id,
-            frontiers=scored,
-            candidates=cands,
-            rng=self.rng,
+            goal_category_id=state.category_id,
+            frontiers=frontiers.frontiers,
+            candidates=frontiers.candidates,
+            rng=state.rng,
         )
-        self._context_version = self._map_version
-        return self._context
-
-    def set_long_term_goal(self, goal: LongTermGoal | None) -> None:
-        """Replace the long-term goal (global cells) chosen by a host; restarts its age.
-
-        ``None`` clears it: the next :meth:`decide` then asks the selector (and turns in
-        place if that finds nothing). A target on the map still takes precedence.
-        """
-        self._goal = goal
-        self._goal_age = 0
-        self._plan = None  # the last plan's "reached" was about the old goal
+        state.context_version = state.map_version
+        return state.context
 
     def _require_observed(self) -> Pose2D:
-        if self._pose_now is None:
+        if self.state.pose_now is None:
             raise RuntimeError("NavAgent: call observe() before decide() / global_step_context()")
-        return self._pose_now
+        return self.state.pose_now
 
     # ------------------------------------------------------------------ state for viz
 
     @property
     def snapshot(self) -> AgentSnapshot:
+        state = self.state
         return AgentSnapshot(
-            step=self._step,
-            goal=self._goal,
-            candidates_global_ij=self._cands_global_ij.copy(),
-            candidates_mask=self._cands_mask.copy(),
-            plan=self._plan,
-            trajectory_xy=np.asarray(self._trajectory, np.float64).reshape(-1, 2),
+            step=state.step,
+            goal=state.goal,
+            candidates_global_ij=state.candidates_global_ij.copy(),
+            candidates_mask=state.candidates_mask.copy(),
+            plan=state.plan,
+            trajectory_xy=np.asarray(state.trajectory_xy, np.float64).reshape(-1, 2),
         )
 
     # ------------------------------------------------------------------ internals
@@ -353,7 +415,7 @@ class NavAgent:
         offset = np.asarray(self.mapper.local_offset_ij, np.int64)
         return LongTermGoal(cells + offset, "object")
 
-    def _select(self, cat_id: int, pose: Pose2D) -> LongTermGoal | None:
+    def _select(self) -> LongTermGoal | None:
         context = self.global_step_context()
         try:
             return self.selector.select(context)
@@ -364,19 +426,11 @@ class NavAgent:
         except NoGoalAvailableError:
             return None
 
-    def _is_excluded(self, local_ij: tuple[int, int]) -> bool:
-        gi, gj = self.mapper.local_to_global_ij(*local_ij)
-        return bool(self._excluded[gi, gj])
-
     def _exclude(self, goal: LongTermGoal) -> None:
         """Never choose again the cells around a reached or unreachable exploration goal."""
-        r = max(1, round(self.config.reached_goal_exclusion_m / self.config.mapper.cell_m))
-        disk = cv2.circle(np.zeros((2 * r + 1, 2 * r + 1), np.uint8), (r, r), r, 1, -1) > 0
-        g = self._excluded.shape[0]
-        for i, j in goal.cells_global_ij[:1]:
-            i0, i1, j0, j1 = max(i - r, 0), min(i + r + 1, g), max(j - r, 0), min(j + r + 1, g)
-            self._excluded[i0:i1, j0:j1] |= disk[i0 - i + r : i1 - i + r, j0 - j + r : j1 - j + r]
-        self._context = None  # the cached frontiers may hold the excluded one
+        i, j = goal.cells_global_ij[0]
+        exclude_disk(self.state.excluded_global, (int(i), int(j)), self._exclusion_radius_cells)
+        self.state.context = None  # the cached frontiers may hold the excluded one
 
     def _goal_mask(self, goal: LongTermGoal) -> NDArray[np.bool_]:
         n = self.config.mapper.local_size_cells
@@ -398,35 +452,39 @@ class NavAgent:
 
     def _needs_new_goal(self) -> bool:
         """A pure query: no goal, an object goal (re-checked every step), the exploration goal
-        reached (it was excluded when reached, in :meth:`_decide`), or its time is up."""
-        if self._goal is None or self._goal.kind == "object":
+        reached (it was excluded when reached, in :meth:`_decide`), its time is up, or a host
+        requested a new one."""
+        state = self.state
+        if state.goal is None or state.goal.kind == "object" or state.goal_requested:
             return True
-        if self._plan is not None and self._plan.reached_goal:
+        if state.plan is not None and state.plan.reached_goal:
             return True
-        return self._goal_age >= self.config.global_step_interval
+        return state.goal_age >= self.config.global_step_interval
 
     def _decide(self, cat_id: int, pose: Pose2D) -> Action:
+        state = self.state
         target = self._object_goal(cat_id)
         if target is not None:
-            self._goal = target
+            state.goal = target
         elif self._needs_new_goal():
-            self._goal = self._select(cat_id, pose)
-            self._goal_age = 0
+            state.goal = self._select()
+            state.goal_age = 0
+        state.goal_requested = False
         for _ in range(2):
-            if self._goal is None:
+            if state.goal is None:
                 break
             try:
-                self._plan = self._plan_towards(self._goal, pose)
-                if self._plan.reached_goal and self._goal.kind != "object":
-                    self._exclude(self._goal)  # never chosen again, whoever asks next
-                return self._plan.action
+                state.plan = self._plan_towards(state.goal, pose)
+                if state.plan.reached_goal and state.goal.kind != "object":
+                    self._exclude(state.goal)  # never chosen again, whoever asks next
+                return state.plan.action
             except (GoalUnreachableError, EmptyGoalError):
                 # An unreachable object or frontier: explore elsewhere, else turn in place.
-                if self._goal.kind != "object":
-                    self._exclude(self._goal)
-                self._goal = self._select(cat_id, pose)
-                self._goal_age = 0
-        self._plan = None
+                if state.goal.kind != "object":
+                    self._exclude(state.goal)
+                state.goal = self._select()
+                state.goal_age = 0
+        state.plan = None
         return Action.TURN_LEFT
 
 

@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from fsenav.policy.base import NoGoalAvailableError
 from fsenav.policy.policy_io import action_mask, decode_action, max_pool
 from fsenav.rl.global_env import (
+    ActionGoalSelector,
     EpisodeSourceConfig,
     GlobalEnvConfig,
     GlobalPolicyEnv,
@@ -100,6 +102,28 @@ def test_nothing_explored_gives_no_goal(fse_env: GlobalPolicyEnv) -> None:
     assert decode_action(0, ctx, fse_env.io) is None
 
 
+def test_the_env_selector_uses_the_pending_action_once(fse_env: GlobalPolicyEnv) -> None:
+    """The env's goal selector answers the agent's first request with the goal of the pending
+    action, a later one in the same step with a random explored free cell ("sample"), and
+    with NoGoalAvailableError when the action has no goal (the agent then turns)."""
+    fse_env.reset(seed=5)
+    ctx = fse_env.agent.global_step_context()
+    selector = ActionGoalSelector(fse_env.io)
+    action = int(np.flatnonzero(fse_env.action_masks())[0])
+    expected = decode_action(action, ctx, fse_env.io)
+    selector.pending_action = action
+    goal = selector.select(ctx)
+    assert expected is not None and goal.kind == "frontier" and goal.frontier_index == action
+    np.testing.assert_array_equal(goal.cells_global_ij, expected.cells_global_ij)
+    assert selector.pending_action is None
+    assert selector.select(ctx).kind == "sample"
+    empty = replace(ctx.candidates, mask=np.zeros_like(ctx.candidates.mask))
+    nothing = replace(ctx, candidates=empty, explored=np.zeros_like(ctx.explored))
+    selector.pending_action = 0
+    with pytest.raises(NoGoalAvailableError):
+        selector.select(nothing)
+
+
 def test_semexp_layout(debug_config: GlobalEnvConfig) -> None:
     """semexp: 20 map channels (no frontier map), Discrete(8 * 8) goals, valid blocks have
     non-obstacle centres inside the window; the ablation keeps 4 frontier actions."""
@@ -130,7 +154,7 @@ def test_the_policy_goal_is_followed_after_a_reached_goal(fse_env: GlobalPolicyE
     for _ in range(30):
         mask = fse_env.action_masks()
         agent = fse_env.agent
-        if agent.target_on_map() or not mask[1:].any():
+        if not agent.request_new_goal() or not mask[1:].any():
             _, _, term, trunc, _ = fse_env.step(0)
         else:
             action = int(np.flatnonzero(mask)[-1])

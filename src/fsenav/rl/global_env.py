@@ -1,8 +1,9 @@
 """The global policy's gymnasium environment (paper III.D): one step = one long-term goal.
 
 :class:`GlobalPolicyEnv` wraps an :class:`~fsenav.sim.env.ObjectNavEnv` and a
-:class:`~fsenav.agent.NavAgent` (ground-truth segmentation) whose long-term goal is set from the
-policy's action; the agent's mapper, frontier map and local planner do the rest.
+:class:`~fsenav.agent.NavAgent` (ground-truth segmentation) whose goal selector is an
+:class:`ActionGoalSelector`: it answers the agent's request for a long-term goal with the goal of
+the policy's action; the agent's mapper, frontier map and local planner do the rest.
 :func:`make_global_env` builds one from a picklable :class:`GlobalEnvConfig`, which is what
 ``SubprocVecEnv`` workers call.
 """
@@ -24,6 +25,7 @@ from fsenav.core.categories import EXPLORED_CHANNEL
 from fsenav.core.errors import FsenavError
 from fsenav.mapping.semantic_map import MapperConfig
 from fsenav.perception.segmenter import GroundTruthSegmenter
+from fsenav.policy.base import GlobalStepContext, LongTermGoal, NoGoalAvailableError
 from fsenav.policy.classical import RandomSampleSelector
 from fsenav.policy.policy_io import (
     Method,
@@ -193,6 +195,36 @@ def _generate_episodes(
 # --------------------------------------------------------------------------- the env
 
 
+class ActionGoalSelector:
+    """The training env's goal selector: the goal of the action the policy chose.
+
+    The env sets :attr:`pending_action` at each of its steps; the agent's next request for a
+    goal decodes it (:func:`~fsenav.policy.policy_io.decode_action`) and uses it up. A request
+    with no action pending (the agent re-choosing within the step because its goal turned out
+    unreachable) gets a random explored free cell, like the agent's own fallback.
+
+    Args:
+        io: the env's observation/action layout.
+    """
+
+    def __init__(self, io: PolicyIOConfig) -> None:
+        self.io = io
+        self.pending_action: int | None = None
+        self._sample = RandomSampleSelector()
+
+    def reset(self) -> None:
+        self.pending_action = None
+
+    def select(self, context: GlobalStepContext) -> LongTermGoal:
+        action, self.pending_action = self.pending_action, None
+        if action is None:
+            return self._sample.select(context)
+        goal = decode_action(action, context, self.io)
+        if goal is None:
+            raise NoGoalAvailableError(f"action {action}: no frontier and nothing explored")
+        return goal
+
+
 class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
     """Choose the next long-term goal of a map-based ObjectNav agent (FSE's global policy).
 
@@ -253,7 +285,8 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
             episodes, scene_loader = load_training_episodes(self.config.episodes)
         self.io = self.config.io
         self.sim = ObjectNavEnv(episodes, scene_loader, self.config.sim, renderer)
-        self.agent = NavAgent(RandomSampleSelector(), GroundTruthSegmenter(), self.config.agent)
+        self.selector = ActionGoalSelector(self.io)
+        self.agent = NavAgent(self.selector, GroundTruthSegmenter(), self.config.agent)
         grid = self.agent.mapper.global_grid
         self.coverage = CoverageTracker(
             grid.size_cells, grid.cell_m, (grid.origin_x_m, grid.origin_y_m), self.config.reward
@@ -284,12 +317,12 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
     def step(
         self, action: np.int64 | int
     ) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        """Set the goal of ``action`` and let the agent act until the next decision."""
+        """Hand ``action`` to the agent's selector and let the agent act until it needs the
+        next global decision (or the step's frames are used up, or the episode ends)."""
         if self._done:
             raise RuntimeError("the episode has ended; call reset()")
-        if not self.agent.target_on_map():
-            goal = decode_action(int(action), self.agent.global_step_context(), self.io)
-            self.agent.set_long_term_goal(goal)
+        if self.agent.request_new_goal():  # False: the target is on the map, the agent heads there
+            self.selector.pending_action = int(action)
         sums = np.zeros(4)
         terminated = truncated = False
         info: dict[str, Any] = {}
