@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import warnings
 from dataclasses import replace
 
@@ -9,8 +10,10 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from fsenav.policy.base import NoGoalAvailableError
 from fsenav.policy.policy_io import action_mask, decode_action, max_pool
 from fsenav.rl.global_env import (
+    ActionGoalSelector,
     EpisodeSourceConfig,
     GlobalEnvConfig,
     GlobalPolicyEnv,
@@ -99,6 +102,28 @@ def test_nothing_explored_gives_no_goal(fse_env: GlobalPolicyEnv) -> None:
     assert decode_action(0, ctx, fse_env.io) is None
 
 
+def test_the_env_selector_uses_the_pending_action_once(fse_env: GlobalPolicyEnv) -> None:
+    """The env's goal selector answers the agent's first request with the goal of the pending
+    action, a later one in the same step with a random explored free cell ("sample"), and
+    with NoGoalAvailableError when the action has no goal (the agent then turns)."""
+    fse_env.reset(seed=5)
+    ctx = fse_env.agent.global_step_context()
+    selector = ActionGoalSelector(fse_env.io)
+    action = int(np.flatnonzero(fse_env.action_masks())[0])
+    expected = decode_action(action, ctx, fse_env.io)
+    selector.pending_action = action
+    goal = selector.select(ctx)
+    assert expected is not None and goal.kind == "frontier" and goal.frontier_index == action
+    np.testing.assert_array_equal(goal.cells_global_ij, expected.cells_global_ij)
+    assert selector.pending_action is None
+    assert selector.select(ctx).kind == "sample"
+    empty = replace(ctx.candidates, mask=np.zeros_like(ctx.candidates.mask))
+    nothing = replace(ctx, candidates=empty, explored=np.zeros_like(ctx.explored))
+    selector.pending_action = 0
+    with pytest.raises(NoGoalAvailableError):
+        selector.select(nothing)
+
+
 def test_semexp_layout(debug_config: GlobalEnvConfig) -> None:
     """semexp: 20 map channels (no frontier map), Discrete(8 * 8) goals, valid blocks have
     non-obstacle centres inside the window; the ablation keeps 4 frontier actions."""
@@ -129,7 +154,7 @@ def test_the_policy_goal_is_followed_after_a_reached_goal(fse_env: GlobalPolicyE
     for _ in range(30):
         mask = fse_env.action_masks()
         agent = fse_env.agent
-        if agent.target_on_map() or not mask[1:].any():
+        if not agent.request_new_goal() or not mask[1:].any():
             _, _, term, trunc, _ = fse_env.step(0)
         else:
             action = int(np.flatnonzero(mask)[-1])
@@ -158,3 +183,50 @@ def test_max_pool_keeps_every_blocks_maximum() -> None:
     for c, i, j in [(0, 0, 0), (1, 3, 5), (2, 2, 1)]:
         assert pooled[c, i, j] == maps[c, 4 * i : 4 * i + 4, 4 * j : 4 * j + 4].max()
     assert max_pool(maps, 1) is maps
+
+
+PINNED_ROLLOUTS: dict[str, tuple[tuple[int, ...], list[int], float, str]] = {
+    "fse": (
+        (3, 8, 13, 21),
+        [14, 8, 14, 4, 21, 3, 16, 15, 5, 12, 9, 1, 22, 8, 18, 19, 12, 11, 25, 20, 24, 8, 7, 10]
+        + [7, 25, 25, 25, 1],
+        25.849714,
+        "023374806ba5bdba",
+    ),
+    "semexp": ((4, 9), [25, 21, 25, 1, 18, 10, 25, 25, 24], 12.713316, "41fe6166c1eb5c00"),
+}
+"""Per method: reset seeds, frames of every step, the summed reward and a digest of every
+observation, mask, action, reward, reward term and episode end, recorded before the env
+drove the agent through a goal selector."""
+
+
+@pytest.mark.parametrize("method", sorted(PINNED_ROLLOUTS))
+def test_pinned_rollouts(debug_config: GlobalEnvConfig, method: str) -> None:
+    """Whole debug episodes (seeded resets, seeded random valid actions) give exactly the
+    recorded observations, masks, rewards and episode ends (a refactoring guard)."""
+    seeds, expected_frames, expected_reward, expected_digest = PINNED_ROLLOUTS[method]
+    env = GlobalPolicyEnv(replace(debug_config, method=method))
+    digest = hashlib.sha256()
+    frames: list[int] = []
+    total = 0.0
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        for _ in range(30):
+            mask = env.action_masks()
+            digest.update(obs["map"].tobytes())
+            digest.update(mask.tobytes())
+            digest.update(repr((int(obs["goal"]), int(obs["orientation"]))).encode())
+            action = int(rng.choice(np.flatnonzero(mask)))
+            obs, reward, term, trunc, info = env.step(action)
+            terms = sorted(info["reward_terms"].items())
+            digest.update(repr((action, reward, term, trunc, info["frames"], terms)).encode())
+            frames.append(info["frames"])
+            total += reward
+            if term or trunc:
+                break
+        digest.update(obs["map"].tobytes())
+    env.close()
+    assert frames == expected_frames
+    assert round(total, 6) == expected_reward
+    assert digest.hexdigest()[:16] == expected_digest
