@@ -163,6 +163,38 @@ def test_missing_or_corrupt_checkpoints_are_user_errors(tmp_path: Path) -> None:
         LearnedSegmenter(junk)
 
 
+RAN: list[str] = []
+"""What :func:`_record` was called with: stays empty unless an unpickler ran the payload."""
+
+
+def _record(tag: str) -> None:
+    RAN.append(tag)
+
+
+class _Payload:
+    """Unpickles by calling :func:`_record`: stands for a checkpoint that runs code when read."""
+
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        return (_record, ("ran",))
+
+
+def test_truncated_and_code_running_checkpoints_give_one_line_unrun(
+    checkpoint: Path, tmp_path: Path
+) -> None:
+    """A cut file and a torch.save holding a code-running object: one-line CheckpointError,
+    and the object's code never runs."""
+    cut = tmp_path / "cut.pt"
+    cut.write_bytes(checkpoint.read_bytes()[:2000])
+    tampered = tmp_path / "tampered.pt"
+    torch.save({"format": "fsenav-rednet", "hook": _Payload()}, tampered)
+    RAN.clear()
+    for path in (cut, tampered):
+        with pytest.raises(CheckpointError, match=rf"cannot read .*{path.stem}\.pt") as err:
+            LearnedSegmenter(path)
+        assert "\n" not in str(err.value)
+    assert RAN == []
+
+
 def test_normalised_depth_is_denormalised_over_the_range() -> None:
     """d in [0, 1] maps to min + d * (max - min) metres (not SemExp's min + d * max)."""
     depth = DepthFormat(min_depth_m=0.5, max_depth_m=5.0)

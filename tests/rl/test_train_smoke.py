@@ -55,7 +55,7 @@ def test_training_writes_checkpoints_logs_and_export(run_dir: Path) -> None:
     assert (ck / "latest.zip").is_file() and (ck / "latest.json").is_file()
     assert len(list((run_dir / "logs").glob("run*/events.out.tfevents*"))) == 2
     assert (run_dir / "curves.png").stat().st_size > 1000
-    doc = torch.load(run_dir / "policy.pt", weights_only=False)
+    doc = torch.load(run_dir / "policy.pt", weights_only=True)
     assert doc["method"] == "fse"
     assert all(
         v.dtype == torch.float16 for v in doc["state_dict"].values() if v.is_floating_point()
@@ -127,7 +127,7 @@ def test_wrong_method_missing_file_and_foreign_files_raise_one_line(
 
 def test_wrong_shape_raises_one_line(run_dir: Path, tmp_path: Path) -> None:
     """Weights that do not fit the described network: one line naming the file."""
-    doc = torch.load(run_dir / "policy.pt", weights_only=False)
+    doc = torch.load(run_dir / "policy.pt", weights_only=True)
     doc["net"]["feature_dim"] = 64
     bad = tmp_path / "bad.pt"
     torch.save(doc, bad)
@@ -141,3 +141,89 @@ def test_fresh_run_refuses_to_overwrite(run_dir: Path) -> None:
     cfg = TrainConfig.from_preset("fse", "debug", frames=10, out_dir=str(run_dir))
     with pytest.raises(TrainError, match="resume"):
         train(cfg)
+
+
+RAN: list[str] = []
+"""What :func:`_record` was called with: stays empty unless an unpickler ran the payload."""
+
+
+def _record(tag: str) -> None:
+    RAN.append(tag)
+
+
+class _Payload:
+    """Unpickles by calling :func:`_record`: stands for a zip entry that runs code when read."""
+
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        return (_record, ("ran",))
+
+
+def _rewrite_data(source: Path, target: Path, **entries: object) -> None:
+    """Copy an SB3 zip, replacing ``data`` entries by cloudpickles of ``entries``."""
+    import base64
+    import json
+    import pickle
+    import zipfile
+
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
+        for name in zin.namelist():
+            raw = zin.read(name)
+            if name == "data":
+                data = json.loads(raw)
+                for key, value in entries.items():
+                    data[key] = {":serialized:": base64.b64encode(pickle.dumps(value)).decode()}
+                raw = json.dumps(data).encode()
+            zout.writestr(name, raw)
+
+
+def test_resume_loads_what_sb3_loads_without_unpickling(run_dir: Path) -> None:
+    """load_checkpoint gives SB3's own load: same counters, episode windows and weights."""
+    from sb3_contrib import MaskablePPO
+
+    from fsenav.rl.train import load_checkpoint, make_vec_env
+
+    cfg = TrainConfig.from_preset("fse", "debug", workers=1, out_dir=str(run_dir), progress=False)
+    latest = run_dir / "checkpoints" / "latest.zip"
+    venv = make_vec_env(cfg, 0)
+    try:
+        ours = load_checkpoint(latest, cfg, venv)
+        theirs = MaskablePPO.load(str(latest), env=venv, device=cfg.device)
+    finally:
+        venv.close()
+    assert ours.num_timesteps == theirs.num_timesteps and ours._n_updates == theirs._n_updates
+    assert list(ours.ep_info_buffer) == list(theirs.ep_info_buffer) and ours.ep_info_buffer
+    assert type(ours.policy) is type(theirs.policy)
+    for a, b in zip(ours.policy.parameters(), theirs.policy.parameters(), strict=True):
+        assert torch.equal(a, b)
+    assert ours.clip_range(1.0) == theirs.clip_range(1.0)
+    assert ours.lr_schedule(1.0) == theirs.lr_schedule(1.0)
+
+
+def test_truncated_or_tampered_resume_zip_gives_one_line_unrun(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    """A cut zip, and zips whose episode window or policy class would run code: one-line
+    TrainError, and the code never runs."""
+    from fsenav.rl.train import load_checkpoint, make_vec_env
+
+    latest = run_dir / "checkpoints" / "latest.zip"
+    cut = tmp_path / "cut.zip"
+    cut.write_bytes(latest.read_bytes()[:3000])
+    window = tmp_path / "window.zip"
+    _rewrite_data(latest, window, ep_info_buffer=_Payload())
+    foreign = tmp_path / "foreign.zip"
+    _rewrite_data(latest, foreign, my_hook=_Payload())
+    cfg = TrainConfig.from_preset("fse", "debug", workers=1, out_dir=str(tmp_path), progress=False)
+    venv = make_vec_env(cfg, 0)
+    RAN.clear()
+    try:
+        for path in (cut, window, foreign):
+            with pytest.raises(TrainError, match=rf"{path.stem}\.zip") as err:
+                load_checkpoint(path, cfg, venv)
+            assert "\n" not in str(err.value)
+        policy_class = tmp_path / "policy_class.zip"
+        _rewrite_data(latest, policy_class, policy_class=_Payload())
+        load_checkpoint(policy_class, cfg, venv)  # the class is rebuilt from the config
+    finally:
+        venv.close()
+    assert RAN == []

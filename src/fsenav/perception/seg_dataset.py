@@ -314,7 +314,7 @@ def write_shard(path: Path, batch: FrameBatch, house_seed: int) -> None:
 def read_shard(path: Path) -> FrameBatch:
     """Read a shard written by :func:`write_shard`."""
     try:
-        with np.load(path) as data:
+        with np.load(path, allow_pickle=False) as data:
             batch = FrameBatch(
                 rgb=data["rgb"],
                 depth_mm=data["depth_mm"],

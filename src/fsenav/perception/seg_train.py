@@ -248,7 +248,13 @@ def _restore(run: _Run) -> None:
     path = run.out / "train_state.pt"
     if not path.is_file():
         raise FsenavError(f"--resume given but {path} does not exist")
-    saved = torch.load(path, map_location=run.device, weights_only=True)
+    try:  # weights_only: a tampered file cannot run code while it is read
+        saved = torch.load(path, map_location=run.device, weights_only=True)
+    except Exception as err:  # torch raises many types for a truncated or tampered file
+        raise FsenavError(
+            f"cannot read {path}: unreadable or holds more than tensors and plain values "
+            f"({type(err).__name__}); start a fresh run without --resume"
+        ) from None
     if saved["config"]["preset"] != run.config.preset:
         raise FsenavError(
             f"{path} is a {saved['config']['preset']} run, not {run.config.preset}; "

@@ -223,10 +223,13 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
             f"no segmentation checkpoint at {path}; train one with `fsenav seg train` "
             "or use the ground-truth segmenter ('gt')"
         )
-    try:
+    try:  # weights_only: a tampered file cannot run code while it is read
         payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:  # torch raises many types for a corrupt file
-        raise CheckpointError(f"cannot read segmentation checkpoint {path}: {err}") from err
+    except Exception as err:  # torch raises many types for a truncated or tampered file
+        raise CheckpointError(
+            f"cannot read segmentation checkpoint {path}: unreadable or holds more than "
+            f"tensors and plain values ({type(err).__name__})"
+        ) from None
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{path} is not an fsenav segmentation checkpoint")
     categories = tuple(payload["categories"])

@@ -4,7 +4,10 @@ An exported checkpoint is one ``torch.save`` file holding ``format``, ``version`
 ``io`` (:class:`~fsenav.policy.policy_io.PolicyIOConfig` fields), ``net``
 (:class:`~fsenav.policy.networks.PolicyNetConfig` fields), ``config`` (the resolved training
 config, for the record) and ``state_dict`` (the SB3 policy's tensors, floating ones in fp16).
-Every failure to load names the file and what was expected, on one line.
+Everything but the tensors is written as plain values (str, int, float, bool, None, lists, tuples
+and dicts: paths become strings), so the file loads with ``torch.load(weights_only=True)``: a
+tampered file cannot run code when read. Every failure to load names the file and what was
+expected, on one line.
 """
 
 from __future__ import annotations
@@ -12,9 +15,11 @@ from __future__ import annotations
 import io
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from fsenav.core.errors import FsenavError
@@ -29,7 +34,28 @@ DEFAULT_MAX_MB = 20.0
 
 
 class PolicyCheckpointError(FsenavError):
-    """A missing, foreign, wrong-method or wrong-shape policy checkpoint."""
+    """A missing, foreign, truncated, tampered, wrong-method or wrong-shape policy checkpoint."""
+
+
+def plain_values(value: Any) -> Any:
+    """``value`` with every leaf a str, int, float, bool or None (what weights_only loads).
+
+    Mappings become dicts with str keys, lists stay lists and tuples (named ones too) tuples;
+    enums become their value, numpy scalars Python numbers, paths and anything else their str.
+    """
+    if value is None or type(value) in (str, bool, int, float):
+        return value
+    if isinstance(value, Enum):
+        return plain_values(value.value)
+    if isinstance(value, np.generic):
+        return plain_values(value.item())
+    if isinstance(value, Mapping):
+        return {str(k): plain_values(v) for k, v in value.items()}
+    if isinstance(value, tuple):
+        return tuple(plain_values(v) for v in value)
+    if isinstance(value, list):
+        return [plain_values(v) for v in value]
+    return str(value)
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,9 +96,9 @@ def export_policy(
         "format": FORMAT,
         "version": VERSION,
         "method": io_config.method,
-        "io": asdict(io_config),
-        "net": asdict(net),
-        "config": dict(config or {}),
+        "io": plain_values(asdict(io_config)),
+        "net": plain_values(asdict(net)),
+        "config": plain_values(dict(config or {})),
         "state_dict": state,
     }
     buffer = io.BytesIO()
@@ -98,10 +124,11 @@ def _read(path: Path, expected: str) -> dict[str, Any]:
             f"train one with `fsenav train --method {expected.split('|')[0]} --out DIR`)"
         )
     try:
-        doc = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:
+        doc = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for a truncated or tampered file
         raise PolicyCheckpointError(
-            f"{path}: unreadable ({type(exc).__name__}); expected a {expected} checkpoint"
+            f"{path}: unreadable or holds more than tensors and plain values "
+            f"({type(exc).__name__}); expected a {expected} checkpoint"
         ) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise PolicyCheckpointError(

@@ -113,7 +113,7 @@ class DecisionSet:
 
     @classmethod
     def load(cls, path: Path) -> DecisionSet:
-        with np.load(path) as z:
+        with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in _ARRAY_FIELDS if k in z.files}
             if "distances" not in arrays:  # shards written before distances were kept
                 arrays["distances"] = np.full(z["mask"].shape, np.nan, np.float32)

@@ -26,8 +26,12 @@ Output folder::
 
 from __future__ import annotations
 
+import base64
+import io
 import json
+import pickle
 import time
+import zipfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
@@ -322,6 +326,81 @@ def save_checkpoint(model: Any, config: TrainConfig, state: TrainState) -> Path:
     return paths["latest"]
 
 
+_WINDOW_GLOBALS = frozenset(
+    {
+        ("collections", "deque"),
+        ("numpy", "dtype"),
+        ("numpy._core.multiarray", "scalar"),
+        ("numpy.core.multiarray", "scalar"),
+    }
+)
+"""What the pickled episode windows (deques of dicts of numpy scalars) may name, and no more."""
+
+
+class _WindowUnpickler(pickle.Unpickler):
+    """Unpickles SB3's ``ep_info_buffer`` / ``ep_success_buffer`` and refuses anything else."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        if (module, name) in _WINDOW_GLOBALS:
+            return super().find_class(module, name)
+        raise pickle.UnpicklingError(f"{module}.{name} is not allowed in an episode window")
+
+
+def _rebuilt_objects(path: Path, config: TrainConfig, venv: Any) -> dict[str, Any]:
+    """Every pickled entry of the zip's ``data``, rebuilt without running its pickle.
+
+    SB3 stores objects it cannot write as JSON as base64 cloudpickles, which would run any code
+    a tampered zip holds. Classes, spaces and schedules are rebuilt from ``config`` and ``venv``
+    exactly as :func:`_new_model` made them (``_setup_model`` wraps the schedules again), the
+    last observation is dropped (SB3 resets the env on resume anyway) and the episode windows
+    are read by :class:`_WindowUnpickler`.
+    """
+    with zipfile.ZipFile(path) as archive:
+        data = json.loads(archive.read("data").decode("utf-8"))
+    rebuilt: dict[str, Any] = {
+        "policy_class": policy_class(config.net),
+        "policy_kwargs": policy_kwargs(config.net),
+        "observation_space": venv.observation_space,
+        "action_space": venv.action_space,
+        "lr_schedule": config.ppo.learning_rate,
+        "clip_range": config.ppo.clip_range,
+        "rollout_buffer_class": None,
+        "_last_obs": None,
+        "_last_episode_starts": None,
+    }
+    objects: dict[str, Any] = {}
+    for key, item in data.items():
+        if not (isinstance(item, dict) and ":serialized:" in item):
+            continue
+        if key in rebuilt:
+            objects[key] = rebuilt[key]
+        elif key in ("ep_info_buffer", "ep_success_buffer"):
+            raw = base64.b64decode(item[":serialized:"])
+            objects[key] = _WindowUnpickler(io.BytesIO(raw)).load()
+        else:
+            raise TrainError(f"{path}: holds a pickled {key!r} that resuming does not rebuild")
+    return objects
+
+
+def load_checkpoint(path: Path, config: TrainConfig, venv: Any) -> Any:
+    """``MaskablePPO.load`` of ``path`` without unpickling code (tensors: weights_only).
+
+    Raises:
+        TrainError: the zip is truncated, tampered or was not written by :func:`save_checkpoint`
+            (one line naming the file).
+    """
+    try:
+        objects = _rebuilt_objects(path, config, venv)
+        return MaskablePPO.load(str(path), env=venv, device=config.device, custom_objects=objects)
+    except TrainError:
+        raise
+    except Exception as exc:  # zipfile, json, pickle and torch raise many types
+        raise TrainError(
+            f"{path}: unreadable or holds more than SB3 writes ({type(exc).__name__}); "
+            "start a fresh run in another --out"
+        ) from None
+
+
 def _check_resume(config: TrainConfig) -> TrainState:
     paths = _paths(config.out)
     if not paths["latest"].exists() or not paths["state"].exists():
@@ -374,7 +453,7 @@ def train(config: TrainConfig, resume: bool = False) -> TrainState:
     venv = make_vec_env(config, config.seed + 1000 * state.runs)
     try:
         if resume:
-            model = MaskablePPO.load(str(paths["latest"]), env=venv, device=config.device)
+            model = load_checkpoint(paths["latest"], config, venv)
         else:
             model = _new_model(config, venv)
             if config.imitation.decisions > 0:
