@@ -9,9 +9,9 @@ from hypothesis import strategies as st
 
 from fsenav.planning import (
     CropBox,
-    DistanceField,
     DistanceFieldCache,
     EmptyGoalError,
+    MapDistanceField,
     PlannerInputError,
     fmm_distance,
     fmm_distance_cropped,
@@ -168,7 +168,9 @@ def _random_map(draw: st.DrawFn) -> tuple[np.ndarray, Cell, Cell, Cell]:
     return traversable, goal_ij, agent_ij, later_ij  # type: ignore[return-value]
 
 
-def _assert_equal_near(field: DistanceField, full: np.ndarray, agent_ij: Cell, radius: int) -> None:
+def _assert_equal_near(
+    field: MapDistanceField, full: np.ndarray, agent_ij: Cell, radius: int
+) -> None:
     d_full = float(full[agent_ij])
     assert math.isinf(d_full) == math.isinf(field.at(*agent_ij))
     if math.isinf(d_full):

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-import skfmm
 from numpy.typing import NDArray
 
+from fsenav.core.fast_marching import march_distance
 from fsenav.frontier.extraction import (
     DEFAULT_RANK_BY,
     BoolArray,
@@ -162,16 +162,6 @@ def _initial_band(agent: tuple[int, int], windows: list[tuple[slice, slice]]) ->
     return 1.5 * far + 8.0
 
 
-def _march(phi: NDArray[np.float64], blocked: BoolArray, band: float) -> FloatArray:
-    """Fast Marching distance (coarse cells) from the agent cell; ``inf`` where not reached."""
-    try:
-        solved = skfmm.distance(np.ma.MaskedArray(phi, blocked), dx=1.0, narrow=band)
-    except ValueError:  # no free neighbour: nothing but the agent's cell is reachable
-        return np.full(phi.shape, np.inf)
-    out: FloatArray = np.ma.filled(solved, np.inf).astype(np.float64) + 0.5
-    return out
-
-
 def geodesic_cost_field(
     traversable: BoolArray,
     agent_ij: tuple[int, int],
@@ -197,9 +187,9 @@ def geodesic_cost_field(
     free = _coarse_free(traversable, ds)
     agent = (agent_ij[0] // ds, agent_ij[1] // ds)
     free[agent] = True
-    phi = np.ones(free.shape, dtype=np.float64)
-    phi[agent] = -1.0
-    band = 0.0  # skfmm: 0 = no narrow band, march everywhere
+    source = np.zeros(free.shape, dtype=bool)
+    source[agent] = True
+    band = 0.0  # 0 = no narrow band, march everywhere
     windows: list[tuple[slice, slice]] = []
     if targets_ij is not None:
         windows = _reachable_windows(free, agent, _windows(targets_ij, ds, reach_cells))
@@ -209,7 +199,7 @@ def geodesic_cost_field(
             return CostField(distance_m=dist, downsample=ds)
         band = _initial_band(agent, windows)
     while True:
-        dist = _march(phi, ~free, band)
+        dist = march_distance(free, source, 1.0, band, front="edge")  # coarse cells
         reached = all(np.isfinite(dist[w]).any() for w in windows)
         if band == 0.0 or reached or band > sum(free.shape):
             break

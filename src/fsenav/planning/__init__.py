@@ -3,8 +3,8 @@
 from fsenav.planning.distance_field import (
     UNREACHABLE_M,
     CropBox,
-    DistanceField,
     DistanceFieldCache,
+    MapDistanceField,
     fmm_distance,
     fmm_distance_cropped,
 )
@@ -29,11 +29,11 @@ __all__ = [
     "Action",
     "AgentOutsideMapError",
     "CropBox",
-    "DistanceField",
     "DistanceFieldCache",
     "EmptyGoalError",
     "GoalUnreachableError",
     "LocalPlanner",
+    "MapDistanceField",
     "PlanStep",
     "PlannerCell",
     "PlannerConfig",

@@ -24,9 +24,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import skfmm
 from numpy.typing import NDArray
 
+from fsenav.core.fast_marching import march_distance
 from fsenav.planning.errors import EmptyGoalError, PlannerInputError
 
 BoolArray = NDArray[np.bool_]
@@ -54,37 +54,17 @@ def _check_masks(traversable: BoolArray, goal: BoolArray, cell_m: float) -> None
 
 
 def _march(traversable: BoolArray, sources: BoolArray, cell_m: float, narrow_m: float) -> DistArray:
-    """skfmm on ``traversable`` from ``sources`` (non-empty, traversable); ``narrow_m`` 0 = all.
-
-    The level set is -1 on sources and +1 on the other traversable cells, so skfmm puts the
-    front on the sources' outer edge, half a cell out; adding that half cell gives the
-    distance between cell centres (exact next to a source; elsewhere see :func:`fmm_distance`).
+    """Distances between cell centres from ``sources`` (non-empty, traversable), 0 on them;
+    ``narrow_m`` 0 = march all (front on the sources' edge: see :mod:`fsenav.core.fast_marching`).
     """
     outside = traversable & ~sources
     out = np.full(traversable.shape, UNREACHABLE_M, dtype=np.float32)
     out[sources] = 0.0
     if not outside.any():
         return out
-    phi = np.ma.MaskedArray(np.where(sources, -1.0, 1.0), ~traversable)
-    try:
-        marched = skfmm.distance(phi, dx=cell_m, narrow=narrow_m)
-    except ValueError:
-        if _sources_touch(sources, outside):
-            raise
-        return out  # walled in: no traversable cell borders a source
-    reached = outside & ~np.ma.getmaskarray(marched)
-    out[reached] = np.ma.getdata(marched)[reached] + 0.5 * cell_m
+    marched = march_distance(traversable, sources, cell_m, narrow_m, front="edge")
+    out[outside] = marched[outside]
     return out
-
-
-def _sources_touch(sources: BoolArray, outside: BoolArray) -> bool:
-    """Whether some ``outside`` cell is a 4-neighbour of a source cell."""
-    return bool(
-        (sources[1:] & outside[:-1]).any()
-        or (sources[:-1] & outside[1:]).any()
-        or (sources[:, 1:] & outside[:, :-1]).any()
-        or (sources[:, :-1] & outside[:, 1:]).any()
-    )
 
 
 def fmm_distance(traversable: BoolArray, goal: BoolArray, cell_m: float) -> DistArray:
@@ -143,8 +123,13 @@ class CropBox:
 
 
 @dataclass(frozen=True)
-class DistanceField:
-    """A distance field computed inside ``box`` of a ``grid_shape`` grid.
+class MapDistanceField:
+    """A distance field on the agent's map, computed inside ``box`` of a ``grid_shape`` grid.
+
+    Read by cell ``(i, j)``, float32, cropped and certified near the agent (the planner's view
+    of the goal). The simulator's ground-truth geodesics are
+    :class:`fsenav.sim.navigability.NavDistanceField` (world metres, whole grid, bilinear); both
+    march with :func:`fsenav.core.fast_marching.march_distance`.
 
     Attributes:
         box: the cells that were marched.
@@ -292,7 +277,7 @@ def fmm_distance_cropped(
     cell_m: float,
     box: CropBox,
     narrow_m: float = UNREACHABLE_M,
-) -> DistanceField:
+) -> MapDistanceField:
     """Geodesic distance to the goal cells inside ``box``, paths confined to the box.
 
     Args:
@@ -317,7 +302,7 @@ def fmm_distance_cropped(
         bbox = (bbox[0] + box.i0, bbox[1] + box.i0, bbox[2] + box.j0, bbox[3] + box.j0)
     crop.setflags(write=False)
     shape = (int(traversable.shape[0]), int(traversable.shape[1]))
-    return DistanceField(box, crop, shape, cell_m, narrow_m, bbox)
+    return MapDistanceField(box, crop, shape, cell_m, narrow_m, bbox)
 
 
 def mask_digest(mask: BoolArray) -> bytes:
@@ -338,7 +323,7 @@ class _CacheEntry:
     """Digest of the traversable cells inside the field's box."""
     goal_key: bytes
     """Digest of the goal mask, to seed the next box size from this field."""
-    field: DistanceField
+    field: MapDistanceField
 
 
 class DistanceFieldCache:
@@ -378,7 +363,7 @@ class DistanceFieldCache:
         cell_m: float,
         agent_ij: tuple[int, int],
         radius_cells: int,
-    ) -> DistanceField:
+    ) -> MapDistanceField:
         """A field whose values within ``radius_cells`` of the agent equal the full field's.
 
         Args:
@@ -421,7 +406,7 @@ class DistanceFieldCache:
         traversable: BoolArray,
         agent_ij: tuple[int, int],
         radius_cells: int,
-    ) -> DistanceField | None:
+    ) -> MapDistanceField | None:
         for k in range(len(self._entries) - 1, -1, -1):
             entry = self._entries[k]
             if entry.sources_key != sources_key:
@@ -461,7 +446,7 @@ class DistanceFieldCache:
         agent_ij: tuple[int, int],
         radius_cells: int,
         goal_key: bytes,
-    ) -> DistanceField:
+    ) -> MapDistanceField:
         sources_bbox = goal_bbox_of(sources)
         if sources_bbox is None:
             return fmm_distance_cropped(traversable, sources, cell_m, CropBox.full(sources.shape))

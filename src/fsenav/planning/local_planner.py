@@ -27,7 +27,7 @@ from fsenav.core.actions import Action
 from fsenav.core.geometry import Pose2D, wrap_angle
 from fsenav.core.grid import GridSpec
 from fsenav.core.habitat import AGENT_RADIUS_M, FORWARD_STEP_M, TURN_ANGLE_DEG
-from fsenav.planning.distance_field import DistanceField, DistanceFieldCache, mask_digest
+from fsenav.planning.distance_field import DistanceFieldCache, MapDistanceField, mask_digest
 from fsenav.planning.errors import (
     AgentOutsideMapError,
     EmptyGoalError,
@@ -425,7 +425,7 @@ class LocalPlanner:
 
     def _short_term_goal(
         self,
-        dist: DistanceField,
+        dist: MapDistanceField,
         traversable: BoolArray,
         agent_ij: tuple[int, int],
         cell_m: float,
@@ -453,7 +453,7 @@ class LocalPlanner:
         pose: Pose2D,
         local_grid: GridSpec,
         traversable: BoolArray,
-        dist: DistanceField,
+        dist: MapDistanceField,
     ) -> Action:
         while self._recovery.queue:
             queued = self._recovery.queue.pop(0)
@@ -466,7 +466,7 @@ class LocalPlanner:
         return self._action_towards(stg_ij, pose, local_grid, dist)
 
     def _action_towards(
-        self, stg_ij: tuple[int, int], pose: Pose2D, grid: GridSpec, dist: DistanceField
+        self, stg_ij: tuple[int, int], pose: Pose2D, grid: GridSpec, dist: MapDistanceField
     ) -> Action:
         fi, fj = grid.xy_to_ij_float(pose.x_m, pose.y_m)
         bearing = math.atan2(stg_ij[0] + 0.5 - fi, stg_ij[1] + 0.5 - fj)
@@ -481,7 +481,7 @@ class LocalPlanner:
         return Action.MOVE_FORWARD
 
     def _turn_towards_lower_side(
-        self, pose: Pose2D, grid: GridSpec, dist: DistanceField, error_deg: float
+        self, pose: Pose2D, grid: GridSpec, dist: MapDistanceField, error_deg: float
     ) -> Action:
         """Short-term goal (nearly) behind: a whole-cell STG cannot tell which way is shorter,
         so turn to the side whose cell one short-term-goal length away is nearer the goal."""

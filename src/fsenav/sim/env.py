@@ -42,7 +42,7 @@ from fsenav.sim.kinematics import (
     KinematicsConfig,
     step_agent,
 )
-from fsenav.sim.navigability import DistanceField, NavGrid, NavGridConfig
+from fsenav.sim.navigability import NavDistanceField, NavGrid, NavGridConfig
 from fsenav.sim.noise import DepthNoiseConfig, apply_depth_noise
 from fsenav.sim.renderer import RenderedFrame, Renderer, RendererConfig
 from fsenav.sim.scene import Scene
@@ -199,7 +199,7 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
         self._renderer = renderer
         self._uploaded: str | None = None
         self._scenes: OrderedDict[str, _SceneEntry] = OrderedDict()
-        self._fields: OrderedDict[tuple[str, str, int], DistanceField] = OrderedDict()
+        self._fields: OrderedDict[tuple[str, str, int], NavDistanceField] = OrderedDict()
         self._next_index = 0
         self._episode: ObjectNavEpisode | None = None
         self._done = True
@@ -254,7 +254,7 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
         return self._entry.scene
 
     @property
-    def goal_distance_field(self) -> DistanceField:
+    def goal_distance_field(self) -> NavDistanceField:
         """Geodesic distance to the nearest view point of the current episode's goals."""
         return self._field
 
@@ -378,7 +378,7 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
             )
         return self._renderer
 
-    def _goal_field(self, episode: ObjectNavEpisode) -> DistanceField:
+    def _goal_field(self, episode: ObjectNavEpisode) -> NavDistanceField:
         points = episode.view_point_positions()
         key = (episode.scene_id, episode.object_category, len(points))
         cached = self._fields.get(key)

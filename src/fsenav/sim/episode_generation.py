@@ -43,7 +43,7 @@ from fsenav.sim.episodes import (
 )
 from fsenav.sim.gltf_io import save_scene
 from fsenav.sim.houses import HouseConfig, generate_house, world_config
-from fsenav.sim.navigability import DistanceField, NavGrid, NavGridConfig, NoNavigableTargetError
+from fsenav.sim.navigability import NavDistanceField, NavGrid, NavGridConfig, NoNavigableTargetError
 from fsenav.sim.scene import ObjectInstance, Scene
 
 
@@ -185,8 +185,8 @@ class _CategoryTargets:
     """Goals of one category with their distance fields (per object, and their minimum)."""
 
     goals: list[ObjectGoal]
-    fields: list[DistanceField]
-    combined: DistanceField
+    fields: list[NavDistanceField]
+    combined: NavDistanceField
     view_xz: NDArray[np.float64]
 
     def closest_goal(self, x: float, z: float) -> int:
@@ -219,7 +219,7 @@ def _category_targets(
             out[category] = _CategoryTargets(
                 goals,
                 fields,
-                DistanceField(combined, ref.origin_x_m, ref.origin_z_m, ref.cell_m),
+                NavDistanceField(combined, ref.origin_x_m, ref.origin_z_m, ref.cell_m),
                 view_xz,
             )
     return out

@@ -18,12 +18,13 @@ square grid in the world's ground plane (``x`` right, ``z`` backwards, metres; t
 Cell ``(i, j)`` is (row, column): the row grows with world ``z``, the column with world ``x``;
 cell ``(i, j)`` covers ``x in [origin_x_m + j * cell_m, origin_x_m + (j + 1) * cell_m)`` and
 likewise in ``z``. Continuous queries (:meth:`NavGrid.is_navigable`,
-:meth:`DistanceField.at`) interpolate bilinearly between cell centres, so collisions are
+:meth:`NavDistanceField.at`) interpolate bilinearly between cell centres, so collisions are
 resolved more finely than one cell.
 
-Geodesic distances come from Fast Marching (:func:`skfmm.distance`, second order) on the
-navigable cells; they overestimate the true shortest path by at most about a third of a cell
-near the source and by about 1 % far from it, and never underestimate it.
+Geodesic distances come from Fast Marching (:func:`fsenav.core.fast_marching.march_distance`,
+second order, front through the target cells' centres) on the navigable cells; they
+overestimate the true shortest path by at most about a third of a cell near the source and by
+about 1 % far from it, and never underestimate it.
 """
 
 from __future__ import annotations
@@ -34,11 +35,12 @@ from typing import Final
 
 import cv2
 import numpy as np
-import skfmm
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from fsenav.core.errors import FsenavError
+from fsenav.core.fast_marching import march_distance
+from fsenav.core.grid import largest_component
 from fsenav.core.habitat import AGENT_HEIGHT_M, AGENT_RADIUS_M, CAMERA_HEIGHT_M
 from fsenav.sim.scene import Scene
 
@@ -47,8 +49,6 @@ FloatGrid = NDArray[np.float64]
 
 _SUBPIXEL_BITS: Final[int] = 4
 """Fixed-point bits of the vertex coordinates handed to OpenCV's rasteriser."""
-
-_EIGHT_CONNECTED: Final[NDArray[np.int_]] = np.ones((3, 3), dtype=np.int_)
 
 
 class NoNavigableTargetError(FsenavError):
@@ -128,8 +128,12 @@ class _GridFrame:
 
 
 @dataclass
-class DistanceField:
-    """Geodesic distance (metres) from every navigable cell to a target set.
+class NavDistanceField:
+    """Ground-truth geodesic distance (metres) from every navigable cell to a target set.
+
+    Read at world ``(x, z)``, float64 over the whole :class:`NavGrid` (the simulator's metrics
+    and oracles). The agent's own map has :class:`fsenav.planning.MapDistanceField` instead;
+    both march with :func:`fsenav.core.fast_marching.march_distance`.
 
     Attributes:
         distance_m: (rows, cols) float64; ``inf`` where the target cannot be reached (and on
@@ -427,11 +431,11 @@ class NavGrid:
 
     # -- geodesics ----------------------------------------------------------------------------
 
-    def distance_field(self, target_mask: BoolGrid) -> DistanceField:
+    def distance_field(self, target_mask: BoolGrid) -> NavDistanceField:
         """Geodesic distance (metres) from every navigable cell to the navigable target cells.
 
-        Fast Marching (:func:`skfmm.distance`, second order) from the target cells (distance
-        0) through navigable cells (the rest masked); cells it cannot reach read ``inf``.
+        Fast Marching (second order, front through the target cells' centres) from the target
+        cells (distance 0) through navigable cells; cells it cannot reach read ``inf``.
 
         Args:
             target_mask: (rows, cols) bool, True on target cells; non-navigable ones ignored.
@@ -442,17 +446,13 @@ class NavGrid:
         target = np.asarray(target_mask, dtype=bool) & self.navigable
         if not target.any():
             raise NoNavigableTargetError("no target cell is navigable")
-        phi = np.ones(self.shape, dtype=np.float64)
-        phi[target] = 0.0
-        result = skfmm.distance(np.ma.masked_array(phi, mask=~self.navigable), dx=self.cell_m)
-        dist = np.asarray(np.ma.filled(result, np.inf), dtype=np.float64)
-        dist[~self.navigable] = np.inf
+        dist = march_distance(self.navigable, target, self.cell_m, front="centre")
         dist[target] = 0.0
-        return DistanceField(dist, self.origin_x_m, self.origin_z_m, self.cell_m)
+        return NavDistanceField(dist, self.origin_x_m, self.origin_z_m, self.cell_m)
 
     def distance_field_to_points(
         self, points_xz: NDArray[np.floating], snap_m: float = 0.0
-    ) -> DistanceField:
+    ) -> NavDistanceField:
         """:meth:`distance_field` to the cells holding (N, 2) world ``[x, z]`` points.
 
         Args:
@@ -519,13 +519,3 @@ class NavGrid:
         j = np.clip(ij[:, 1], 0, self.shape[1] - 1)
         blocked = blocking[i, j].reshape(len(src), steps + 1)
         return np.asarray(~blocked.any(axis=1))
-
-
-def largest_component(mask: BoolGrid) -> BoolGrid:
-    """The largest 8-connected component of ``mask`` (all False when ``mask`` is empty)."""
-    labels, count = ndimage.label(mask, structure=_EIGHT_CONNECTED)
-    if count == 0:
-        return np.zeros_like(mask, dtype=bool)
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    return np.asarray(labels == int(np.argmax(sizes)), dtype=bool)

@@ -11,14 +11,14 @@ from __future__ import annotations
 import math
 
 from fsenav.sim.kinematics import Action, AgentState, KinematicsConfig, step_agent
-from fsenav.sim.navigability import DistanceField, NavGrid
+from fsenav.sim.navigability import NavDistanceField, NavGrid
 
 _DEFAULT_KINEMATICS = KinematicsConfig()
 
 
 def oracle_action(
     state: AgentState,
-    field: DistanceField,
+    field: NavDistanceField,
     navgrid: NavGrid,
     kinematics: KinematicsConfig = _DEFAULT_KINEMATICS,
     stop_distance_m: float = 0.1,
