@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -88,3 +89,32 @@ def shift_cells(
     missing = (cells < 0).any(axis=1, keepdims=True)
     moved = cells + sign * np.asarray(offset_ij, np.int64)
     return np.where(missing, -1, moved)
+
+
+def _largest_label(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+    """Component labels of ``mask`` (8-connected) and the largest one's label (0: none)."""
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(
+        mask.astype(np.uint8), connectivity=8
+    )
+    if count <= 1:
+        return labels, 0
+    return labels, 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+
+
+def largest_component(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The largest 8-connected component of ``mask``, same shape (all False when it is empty).
+
+    Of equally large components, the one OpenCV labels first (its two-row block scan order:
+    not always the first in row-major order). The agent's goal cells depend on that choice, so
+    it is kept rather than swapped for another labeller's.
+    """
+    labels, best = _largest_label(mask)
+    return np.asarray(labels == best, dtype=bool) if best else np.zeros(mask.shape, dtype=bool)
+
+
+def largest_component_cells(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """(N, 2) ``[i, j]`` cells of :func:`largest_component`, row-major; (0, 2) when empty."""
+    labels, best = _largest_label(mask)
+    if not best:
+        return np.zeros((0, 2), np.int64)
+    return np.argwhere(labels == best).astype(np.int64)
