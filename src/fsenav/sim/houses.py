@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 
 from fsenav.core.categories import canonical_category
 from fsenav.core.errors import FsenavError
@@ -325,17 +327,13 @@ def _adjacency(cells: list[Rect], cfg: HouseConfig) -> list[Edge]:
 
 
 def _connected(n: int, pairs: list[tuple[int, int]]) -> bool:
-    parent = list(range(n))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for a, b in pairs:
-        parent[find(a)] = find(b)
-    return len({find(i) for i in range(n)}) == 1
+    """Whether the ``n`` cells form one component through the undirected edges ``pairs``."""
+    if n <= 1 or not pairs:
+        return n <= 1
+    a, b = np.array(pairs, dtype=np.int64).T
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    count, _ = connected_components(graph, directed=False)
+    return int(count) == 1
 
 
 _SIZE_RANK = {
@@ -474,27 +472,36 @@ def _doors(
         if cfg.zoned and _crosses_wings(types, a, b):
             w += 1.0 if "hallway" in (types[a], types[b]) else 3.0
         weight.append(w)
-    parent = list(range(len(cells)))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
+    order = sorted(range(len(edges)), key=lambda j: weight[j])
+    tree = _spanning_tree_positions(len(cells), [edges[e][:2] for e in order])
     chosen: list[Edge] = []
-    for e in sorted(range(len(edges)), key=lambda j: weight[j]):
+    for position, e in enumerate(order):
         a, b = edges[e][0], edges[e][1]
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[ra] = rb
-            chosen.append(edges[e])
-        elif (
+        if position in tree or (
             not any(types[i] in _LEAF_TYPES for i in (a, b))
             and not (cfg.zoned and _crosses_wings(types, a, b))
             and rng.random() < cfg.extra_door_prob
         ):
             chosen.append(edges[e])
     return tuple(_door_on(rng, e, cfg) for e in sorted(chosen))
+
+
+def _spanning_tree_positions(n: int, ordered_pairs: list[tuple[int, int]]) -> set[int]:
+    """Positions in ``ordered_pairs`` (cheapest first) of the minimum spanning tree's edges.
+
+    The weights handed to scipy are the ranks 1..E, all distinct, so the tree is unique and is
+    the one Kruskal's algorithm takes walking the list in order (ties of the caller's weights
+    included: ``sorted`` keeps them in list order).
+    """
+    first: dict[tuple[int, int], int] = {}  # a repeated pair never joins two components
+    for position, (a, b) in enumerate(ordered_pairs):
+        first.setdefault((min(a, b), max(a, b)), position)
+    if not first:
+        return set()
+    ends = np.array(list(first), dtype=np.int64).reshape(-1, 2)
+    ranks = np.array(list(first.values()), dtype=np.float64) + 1.0
+    tree = minimum_spanning_tree(coo_matrix((ranks, (ends[:, 0], ends[:, 1])), shape=(n, n)))
+    return {int(r) - 1 for r in tree.tocoo().data}
 
 
 def _door_on(rng: np.random.Generator, edge: Edge, cfg: HouseConfig) -> Door:
