@@ -5,6 +5,7 @@ import math
 import pytest
 
 from fsenav.eval.report import (
+    Z_95,
     markdown_table,
     mean_interval,
     summarize,
@@ -35,6 +36,24 @@ def test_wilson_interval_stays_in_unit_range_at_the_extremes() -> None:
     """All failures gives a lower bound of exactly 0 and a positive upper bound."""
     ci = wilson_interval(0, 20)
     assert ci.low == 0.0 and 0.0 < ci.high < 0.2
+
+
+def test_wilson_interval_is_the_closed_form() -> None:
+    """scipy's Wilson bounds equal the textbook formula to 5e-16 for every count up to 60;
+    no episodes gives NaNs; a float sum of 0/1 outcomes counts; a fraction is refused."""
+    for n in range(1, 61):
+        for k in range(n + 1):
+            p = k / n
+            denom = 1.0 + Z_95**2 / n
+            centre = (p + Z_95**2 / (2 * n)) / denom
+            half = Z_95 * math.sqrt(p * (1 - p) / n + Z_95**2 / (4 * n * n)) / denom
+            ci = wilson_interval(float(k), n)
+            assert ci.mean == p
+            assert abs(ci.low - max(0.0, centre - half)) <= 5e-16
+            assert abs(ci.high - min(1.0, centre + half)) <= 5e-16
+    assert all(math.isnan(v) for v in wilson_interval(0, 0).as_dict().values())
+    with pytest.raises(ValueError, match="whole count"):
+        wilson_interval(2.5, 10)
 
 
 def test_mean_interval_matches_hand_computation() -> None:

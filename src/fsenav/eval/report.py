@@ -12,6 +12,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from scipy.stats import binomtest
+
 Z_95 = 1.959963984540054
 """Two-sided 95% quantile of the standard normal distribution."""
 
@@ -40,14 +42,21 @@ class Interval:
 
 
 def wilson_interval(successes: float, n: int) -> Interval:
-    """95% Wilson score interval of a proportion ``successes / n``."""
+    """95% Wilson score interval of a proportion ``successes / n`` (scipy's ``binomtest``).
+
+    ``successes`` is a whole count (a sum of 0/1 outcomes, possibly as a float); ``n = 0``
+    gives NaNs. X
+
+    Raises:
+        ValueError: ``successes`` is not a whole number in ``[0, n]``.
+    """
     if n <= 0:
         return Interval(math.nan, math.nan, math.nan)
-    p = successes / n
-    denom = 1.0 + Z_95**2 / n
-    centre = (p + Z_95**2 / (2 * n)) / denom
-    half = Z_95 * math.sqrt(p * (1 - p) / n + Z_95**2 / (4 * n * n)) / denom
-    return Interval(p, max(0.0, centre - half), min(1.0, centre + half))
+    count = round(successes)
+    if abs(count - successes) > 1e-9 or not 0 <= count <= n:
+        raise ValueError(f"a Wilson interval needs a whole count in [0, {n}], got {successes}")
+    ci = binomtest(count, n).proportion_ci(confidence_level=0.95, method="wilson")
+    return Interval(successes / n, max(0.0, float(ci.low)), min(1.0, float(ci.high)))
 
 
 def mean_interval(
