@@ -93,9 +93,10 @@ def shift_cells(
 
 def _largest_label(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
     """Component labels of ``mask`` (8-connected) and the largest one's label (0: none)."""
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(
+    count, cv_labels, stats, _ = cv2.connectedComponentsWithStats(
         mask.astype(np.uint8), connectivity=8
     )
+    labels = np.asarray(cv_labels, dtype=np.int32)
     if count <= 1:
         return labels, 0
     return labels, 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
