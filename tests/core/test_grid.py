@@ -5,7 +5,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fsenav.core.grid import GridSpec, shift_cells, yaw_to_ij_direction
+from fsenav.core.grid import (
+    GridSpec,
+    largest_component,
+    largest_component_cells,
+    shift_cells,
+    yaw_to_ij_direction,
+)
 
 
 def test_centred_grid_puts_point_in_centre_cell() -> None:
@@ -40,3 +46,22 @@ def test_shift_cells_round_trips_and_keeps_missing_rows() -> None:
     assert local.tolist() == [[5, 18], [-1, -1], [-2, 2]]
     assert shift_cells(local[[0, 1]], (5, 2), +1).tolist() == [[10, 20], [-1, -1]]
     assert shift_cells(np.array([[-1, -1]]), (1, 1), +1).tolist() == [[-1, -1]]
+
+
+def test_largest_component_keeps_the_biggest_8_connected_blob() -> None:
+    """A diagonal pair (8-connected: one blob of 2) beats a lone cell; empty masks give none."""
+    mask = np.zeros((4, 5), bool)
+    mask[0, 0] = mask[1, 1] = True
+    mask[3, 4] = True
+    np.testing.assert_array_equal(largest_component_cells(mask), [[0, 0], [1, 1]])
+    assert largest_component(mask).sum() == 2 and largest_component(mask)[1, 1]
+    assert largest_component_cells(np.zeros((3, 3), bool)).shape == (0, 2)
+    assert not largest_component(np.zeros((3, 3), bool)).any()
+
+
+def test_largest_component_ties_go_to_opencvs_first_label() -> None:
+    """Two lone cells, (2, 26) first in row-major order: OpenCV's two-row scan meets (3, 2)
+    first, and that is the one kept (the agent's goal cells rely on this choice)."""
+    mask = np.zeros((5, 27), bool)
+    mask[2, 26] = mask[3, 2] = True
+    np.testing.assert_array_equal(largest_component_cells(mask), [[3, 2]])
