@@ -197,7 +197,13 @@ def _padded_window(mask: BoolArray, center_ij: tuple[int, int], radius: int) -> 
 
 @functools.lru_cache(maxsize=8)
 def _sight_samples(radius: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Window indices of 2r+1 samples on the segment from the centre to each cell."""
+    """Window indices of 2r+1 samples on the segment from the centre to each cell.
+
+    Not ``skimage.draw.line``: Bresenham visits one cell per step of the major axis, while
+    rounding both coordinates of 2r+1 samples also visits the cells where the segment crosses
+    a cell corner region (the sets differ for 72 of the 121 cells at r = 5), and the planner's
+    actions depend on this exact rule.
+    """
     offsets = np.arange(-radius, radius + 1)
     t = np.linspace(0.0, 1.0, 2 * radius + 1)
     si = np.rint(offsets[:, None, None] * t[None, None, :]).astype(np.int64) + radius

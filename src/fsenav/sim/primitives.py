@@ -2,6 +2,13 @@
 
 Each builder returns a :class:`~fsenav.sim.scene.SceneMesh` with flat-shaded faces (vertices
 are not shared between faces, so normals stay crisp) and one appearance for the whole solid.
+
+Why not ``trimesh.creation``: its solids share vertices between faces (a box is 8 vertices and
+12 triangles, 3 of its 6 faces split along the other diagonal; a cylinder's axis is ``z``, its
+rim vertices shared by side and caps), while a :class:`SceneMesh` needs each face's own
+vertices to carry its flat normal, appearance and instance id. Unsharing and regrouping
+trimesh's triangles into these quads would take more code than building them, and would
+reorder every house mesh (the simulator's scenes must stay seed-for-seed identical).
 """
 
 from __future__ import annotations
