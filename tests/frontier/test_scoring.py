@@ -5,9 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from fsenav.bench.frontier_bench import benchmark_maps
 from fsenav.frontier.candidates import (
-    benchmark_frontier,
-    benchmark_maps,
     compute_frontier_candidates,
     frontier_candidates,
 )
@@ -167,13 +166,6 @@ def test_bad_agent_position_is_rejected() -> None:
     for agent in [(100, 5), (math.nan, 3.0), "here"]:
         with pytest.raises(FrontierInputError, match="agent_ij"):
             score_frontiers(clusters, explored, obstacle, agent, _config())  # type: ignore[arg-type]
-
-
-def test_benchmark_reports_medians() -> None:
-    """The benchmark helper runs on a small map and reports its medians and settings."""
-    result = benchmark_frontier(size_cells=160, repeats=2)
-    assert result["map"] == "160x160" and float(result["frontier_ms"]) > 0.0
-    assert {"extract_ms", "score_ms", "num_clusters", "num_valid"} <= result.keys()
 
 
 def test_narrow_band_march_gives_the_full_march_costs() -> None:

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fsenav.bench.synthetic_frames import room_depth
 from fsenav.core.geometry import CameraIntrinsics, Pose2D
 from fsenav.core.grid import GridSpec
 from fsenav.mapping.projection import (
@@ -18,7 +19,6 @@ from fsenav.mapping.projection import (
     vision_box,
 )
 from fsenav.mapping.semantic_map import MapperConfig
-from fsenav.mapping.synthetic import room_depth
 
 CAM = CameraIntrinsics.from_hfov_deg(160, 120, 79.0)
 GRID = GridSpec(200, 0.05, -5.025, -5.025)  # the origin is the centre of cell (100, 100)

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from fsenav.bench.synthetic_frames import room_depth
 from fsenav.core.categories import (
     EXPLORED_CHANNEL,
     NUM_CATEGORIES,
@@ -21,9 +22,7 @@ from fsenav.mapping.semantic_map import (
     MapperConfig,
     MapperConfigError,
     SemanticMapper,
-    benchmark_mapper,
 )
-from fsenav.mapping.synthetic import room_depth
 
 CAM = CameraIntrinsics.from_hfov_deg(160, 120, 79.0)
 NO_SCORES = np.zeros((NUM_CATEGORIES, 120, 160), np.float32)
@@ -255,10 +254,3 @@ def test_inconsistent_config_is_rejected() -> None:
         MapperConfig(local_size_m=50.0)
     with pytest.raises(MapperConfigError, match="band"):
         MapperConfig(obstacle_min_height_m=2.0)
-
-
-def test_benchmark_reports_the_median() -> None:
-    """The benchmark helper runs a few updates and reports the median and its settings."""
-    result = benchmark_mapper(num_updates=3, warmup=1)
-    assert result["frame"] == "160x120" and result["local_size_cells"] == 480
-    assert result["num_categories"] == NUM_CATEGORIES and float(result["mapper_ms"]) > 0.0

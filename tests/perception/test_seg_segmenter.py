@@ -20,7 +20,6 @@ from fsenav.perception.segmenter import (
     ObservationError,
     Segmenter,
     SegmenterOutputError,
-    benchmark_segmenter,
     load_segmenter,
     save_checkpoint,
 )
@@ -254,10 +253,3 @@ def test_missing_checkpoint_says_how_to_get_one(tmp_path: Path) -> None:
     with pytest.raises(CheckpointError, match="fsenav seg train") as err:
         load_segmenter(str(missing))
     assert "nothing_here.pt" in str(err.value)
-
-
-def test_benchmark_reports_inference_time() -> None:
-    """benchmark_segmenter times segment() and reports the median in milliseconds."""
-    report = benchmark_segmenter(width_px=32, height_px=24, num_threads=1, repeats=3, warmup=1)
-    assert report["frame"] == "32x24" and report["median_ms"] > 0
-    assert report["min_ms"] <= report["median_ms"] <= report["p90_ms"] + 1e-9

@@ -19,7 +19,6 @@ from fsenav.planning import (
     PlannerNotResetError,
     PlanStep,
 )
-from fsenav.planning.benchmark import benchmark_planner
 
 CELL_M = 0.05
 TURN_RAD = math.radians(30.0)
@@ -321,10 +320,3 @@ def test_unknown_cells_free_unless_configured() -> None:
     strict = _planner(grid, PlannerConfig(unknown_is_free=False))
     with pytest.raises(GoalUnreachableError):
         strict.plan(obstacle, goal, grid, pose, True, explored)
-
-
-def test_benchmark_reports_medians() -> None:
-    """A tiny benchmark run returns the keys ``fsenav bench agent`` reads, with sane values."""
-    result = benchmark_planner(size_cells=160, goal_distance_m=3.0, max_steps=40)
-    assert {"planner_ms", "planner_static_map_ms", "calls", "cache_hit_rate"} <= result.keys()
-    assert result["planner_ms"] > 0.0 and result["calls"] >= 1

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from fsenav.bench.synthetic_frames import room_depth, striped_scores
 from fsenav.core.categories import EXPLORED_CHANNEL
 from fsenav.core.geometry import CameraIntrinsics, Pose2D
 from fsenav.mapping.semantic_map import MapperConfig, SemanticMapper
-from fsenav.mapping.synthetic import room_depth, striped_scores
 from fsenav.rl.reward import (
     CoverageTracker,
     RewardConfig,

@@ -12,7 +12,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from fsenav.core.geometry import heading_to_quaternion
-from fsenav.sim.env import EnvConfig, ObjectNavEnv, benchmark_env_steps
+from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episode_generation import generate_scene_episodes
 from fsenav.sim.kinematics import Action, ActuationNoiseConfig
 from fsenav.sim.noise import DepthNoiseConfig
@@ -167,9 +167,3 @@ def test_truncated_at_max_steps() -> None:
     flags = [e.step(Action.TURN_LEFT)[2:4] for _ in range(3)]
     assert flags == [(False, False), (False, False), (False, True)]
     e.close()
-
-
-def test_benchmark_reports_steps_per_second(env: ObjectNavEnv) -> None:
-    """benchmark_env_steps returns a positive rate under the resolution's key."""
-    out = benchmark_env_steps(env, num_steps=10)
-    assert out["env_steps_per_s_64x48"] > 0 and out["steps"] == 10

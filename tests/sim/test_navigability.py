@@ -147,7 +147,7 @@ def test_sample_navigable_is_navigable() -> None:
 
 def test_build_is_fast_on_a_large_scene() -> None:
     """A 16 x 16 m, 25k-triangle furnished scene builds in well under a second."""
-    from fsenav.sim.renderer import synthetic_benchmark_scene
+    from fsenav.bench.render_bench import synthetic_benchmark_scene
 
     scene = synthetic_benchmark_scene(0, rooms_per_side=4)
     t0 = time.perf_counter()

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from fsenav.bench.render_bench import benchmark_poses, synthetic_benchmark_scene
 from fsenav.core.errors import FsenavError
 from fsenav.sim import renderer as renderer_module
 from fsenav.sim.primitives import Appearance, box
@@ -20,11 +21,8 @@ from fsenav.sim.renderer import (
     Renderer,
     RendererConfig,
     RendererUnavailableError,
-    benchmark_poses,
-    benchmark_render,
     frustum_planes,
     projection_matrix,
-    synthetic_benchmark_scene,
     view_matrix,
 )
 from fsenav.sim.scene import Lighting, Pattern, Scene, SceneMesh
@@ -262,12 +260,3 @@ def test_missing_egl_is_a_one_line_error_naming_packages(monkeypatch: pytest.Mon
     assert isinstance(info.value, FsenavError) and "\n" not in message
     for package in renderer_module.SYSTEM_PACKAGES.split():
         assert package in message
-
-
-def test_benchmark_reports_fps() -> None:
-    """benchmark_render returns a positive median frame rate for the given size."""
-    scene = synthetic_benchmark_scene(rooms_per_side=1)
-    result = benchmark_render(scene, RendererConfig(width_px=64, height_px=48), frames=5)
-    assert result["frames"] == 5 and result["width_px"] == 64
-    assert float(result["fps_median"]) > 0.0
-    assert result["triangles"] == scene.mesh.num_triangles

@@ -15,10 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from fsenav.agent import NavAgent
-from fsenav.frontier import benchmark_frontier
-from fsenav.mapping import benchmark_mapper
+from fsenav.bench.frontier_bench import benchmark_frontier
+from fsenav.bench.mapper_bench import benchmark_mapper
+from fsenav.bench.planner_bench import benchmark_planner
 from fsenav.perception.segmenter import GroundTruthSegmenter
-from fsenav.planning.benchmark import benchmark_planner
 from fsenav.policy.classical import NearestFrontierSelector
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 

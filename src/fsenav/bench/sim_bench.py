@@ -9,6 +9,7 @@ generated houses of the ``val`` split's seed range.
 
 from __future__ import annotations
 
+import math
 import statistics
 import tempfile
 import time
@@ -18,11 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from fsenav.bench.render_bench import benchmark_render, synthetic_benchmark_scene
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episode_generation import generate_split
 from fsenav.sim.episodes import DatasetSceneLoader, load_split, scene_seeds
 from fsenav.sim.houses import generate_house
-from fsenav.sim.renderer import RendererConfig, benchmark_render, synthetic_benchmark_scene
+from fsenav.sim.renderer import RendererConfig
 
 
 @dataclass(frozen=True)
@@ -48,22 +50,51 @@ def _median_generation_s(seeds: list[int]) -> float:
     return statistics.median(times)
 
 
+def _random_step_times_s(env: ObjectNavEnv, num_steps: int, seed: int) -> list[float]:
+    """Seconds of each :meth:`ObjectNavEnv.step` under random motion (resets not timed).
+
+    Actions are drawn forward 60 %, left 20 %, right 20 % from a seeded generator (no STOP, so
+    episodes end only by truncation).
+    """
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    times = []
+    for _ in range(num_steps):
+        action = int(rng.choice([1, 2, 3], p=[0.6, 0.2, 0.2]))
+        t0 = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(action)
+        times.append(time.perf_counter() - t0)
+        if terminated or truncated:
+            env.reset()
+    return times
+
+
+def benchmark_env_steps(env: ObjectNavEnv, num_steps: int = 200, seed: int = 0) -> dict[str, Any]:
+    """Mean rate of :meth:`ObjectNavEnv.step` under random motion (see
+    :func:`_random_step_times_s`).
+
+    Returns:
+        ``{"env_steps_per_s_<W>x<H>": float, "env_step_ms": float, "steps": int}``.
+    """
+    elapsed = 0.0
+    for seconds in _random_step_times_s(env, num_steps, seed):
+        elapsed += seconds
+    cfg = env.config
+    rate = num_steps / elapsed if elapsed > 0 else math.inf
+    return {
+        f"env_steps_per_s_{cfg.width_px}x{cfg.height_px}": rate,
+        "env_step_ms": 1000.0 * elapsed / max(num_steps, 1),
+        "steps": num_steps,
+    }
+
+
 def _env_step_rate(config: SimBenchConfig) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         generate_split("val", 1, 5, config.seed, Path(tmp))
         env = ObjectNavEnv(
             load_split(tmp, "val"), DatasetSceneLoader(tmp, "val"), EnvConfig(semantic_sensor=True)
         )
-        rng = np.random.default_rng(config.seed)
-        env.reset(seed=config.seed)
-        times = []
-        for _ in range(config.env_steps):
-            action = int(rng.choice([1, 2, 3], p=[0.6, 0.2, 0.2]))
-            t0 = time.perf_counter()
-            _, _, terminated, truncated, _ = env.step(action)
-            times.append(time.perf_counter() - t0)
-            if terminated or truncated:
-                env.reset()
+        times = _random_step_times_s(env, config.env_steps, config.seed)
         env.close()
     median = statistics.median(times)
     return {"env_steps_per_s_640x480": 1.0 / median, "env_step_ms_640x480": 1e3 * median}

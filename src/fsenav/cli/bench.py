@@ -66,7 +66,7 @@ def _bench_agent(args: argparse.Namespace) -> int:
 
 
 def _bench_seg(args: argparse.Namespace) -> int:
-    from fsenav.perception.segmenter import benchmark_segmenter
+    from fsenav.bench.seg_bench import benchmark_segmenter
 
     width, height = args.size
     result = benchmark_segmenter(args.preset, width, height, num_threads=args.threads)

@@ -2,7 +2,6 @@
 
 from fsenav.frontier.candidates import (
     FrontierCandidates,
-    benchmark_frontier,
     compute_frontier_candidates,
     frontier_candidates,
 )
@@ -33,7 +32,6 @@ __all__ = [
     "NoFrontierError",
     "RankBy",
     "ScoredFrontier",
-    "benchmark_frontier",
     "compute_frontier_candidates",
     "extract_frontiers",
     "frontier_candidates",

@@ -14,7 +14,6 @@ from fsenav.mapping.semantic_map import (
     MapperConfig,
     MapperConfigError,
     SemanticMapper,
-    benchmark_mapper,
 )
 
 __all__ = [
@@ -28,6 +27,5 @@ __all__ = [
     "MapperConfigError",
     "ProjectionConfig",
     "SemanticMapper",
-    "benchmark_mapper",
     "project_frame",
 ]

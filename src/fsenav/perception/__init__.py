@@ -13,7 +13,6 @@ from fsenav.perception.segmenter import (
     GroundTruthSegmenter,
     LearnedSegmenter,
     Segmenter,
-    benchmark_segmenter,
     load_segmenter,
 )
 
@@ -23,6 +22,5 @@ __all__ = [
     "GroundTruthSegmenter",
     "LearnedSegmenter",
     "Segmenter",
-    "benchmark_segmenter",
     "load_segmenter",
 ]

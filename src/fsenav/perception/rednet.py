@@ -14,7 +14,7 @@ resizes to the skip features' sizes, so 160x120 (not divisible by 32) is fine.
 Presets (:meth:`RedNetConfig.preset`):
 
 * ``cpu``: basic residual blocks with widths 16-32-64-128, one block per stage; meant for
-  160x120 input on a 2-core CPU (see :func:`fsenav.perception.segmenter.benchmark_segmenter`).
+  160x120 input on a 2-core CPU (see :func:`fsenav.bench.seg_bench.benchmark_segmenter`).
 * ``paper``: ResNet-50-sized bottleneck encoders (3-4-6-3 blocks, outputs 256-512-1024-2048)
   for each modality, as RedNet uses; meant for a GPU.
 """

@@ -2,13 +2,12 @@
 
 :class:`ObjectNavEnv` renders the embedded simulator's scenes, moves the agent with Habitat's
 discrete actions and reports Habitat's observation dict and metrics; see its docstring.
-:func:`benchmark_env_steps` times it for ``fsenav bench sim``.
+:func:`fsenav.bench.sim_bench.benchmark_env_steps` times it for ``fsenav bench sim``.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -443,31 +442,3 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
             "scene_id": ep.scene_id,
             "object_category": ep.object_category,
         }
-
-
-def benchmark_env_steps(env: ObjectNavEnv, num_steps: int = 200, seed: int = 0) -> dict[str, Any]:
-    """Time :meth:`ObjectNavEnv.step` under random motion (resets excluded from the timing).
-
-    Actions are drawn forward 60 %, left 20 %, right 20 % from a seeded generator (no STOP, so
-    episodes end only by truncation).
-
-    Returns:
-        ``{"env_steps_per_s_<W>x<H>": float, "env_step_ms": float, "steps": int}``.
-    """
-    rng = np.random.default_rng(seed)
-    env.reset(seed=seed)
-    elapsed = 0.0
-    for _ in range(num_steps):
-        action = int(rng.choice([1, 2, 3], p=[0.6, 0.2, 0.2]))
-        t0 = time.perf_counter()
-        _, _, terminated, truncated, _ = env.step(action)
-        elapsed += time.perf_counter() - t0
-        if terminated or truncated:
-            env.reset()
-    cfg = env.config
-    rate = num_steps / elapsed if elapsed > 0 else math.inf
-    return {
-        f"env_steps_per_s_{cfg.width_px}x{cfg.height_px}": rate,
-        "env_step_ms": 1000.0 * elapsed / max(num_steps, 1),
-        "steps": num_steps,
-    }
