@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import builtins
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -162,19 +163,11 @@ def test_missing_or_corrupt_checkpoints_are_user_errors(tmp_path: Path) -> None:
         LearnedSegmenter(junk)
 
 
-RAN: list[str] = []
-"""What :func:`_record` was called with: stays empty unless an unpickler ran the payload."""
-
-
-def _record(tag: str) -> None:
-    RAN.append(tag)
-
-
 class _Payload:
-    """Unpickles by calling :func:`_record`: stands for a checkpoint that runs code when read."""
+    """Stands for a checkpoint that runs code when read: sets ``builtins.fsenav_payload_ran``."""
 
     def __reduce__(self) -> tuple[object, tuple[str]]:
-        return (_record, ("ran",))
+        return (exec, ("import builtins; builtins.fsenav_payload_ran = True",))
 
 
 def test_truncated_and_code_running_checkpoints_give_one_line_unrun(
@@ -186,12 +179,12 @@ def test_truncated_and_code_running_checkpoints_give_one_line_unrun(
     cut.write_bytes(checkpoint.read_bytes()[:2000])
     tampered = tmp_path / "tampered.pt"
     torch.save({"format": "fsenav-rednet", "hook": _Payload()}, tampered)
-    RAN.clear()
+    vars(builtins).pop("fsenav_payload_ran", None)
     for path in (cut, tampered):
         with pytest.raises(CheckpointError, match=rf"cannot read .*{path.stem}\.pt") as err:
             LearnedSegmenter(path)
         assert "\n" not in str(err.value)
-    assert RAN == []
+    assert not hasattr(builtins, "fsenav_payload_ran")
 
 
 def test_normalised_depth_is_denormalised_over_the_range() -> None:

@@ -3,9 +3,9 @@ run code both give a one-line PolicyCheckpointError, and the code is never run."
 
 from __future__ import annotations
 
+import builtins
 import pickle
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -18,19 +18,13 @@ from fsenav.policy.policy_io import PolicyIOConfig
 
 IO = PolicyIOConfig(method="fse", local_size_cells=160, pool=4)
 NET = PolicyNetConfig.preset("debug")
-RAN: list[str] = []
-"""What :func:`_record` was called with: stays empty unless an unpickler ran the payload."""
-
-
-def _record(tag: str) -> None:
-    RAN.append(tag)
 
 
 class _Payload:
-    """Unpickles by calling :func:`_record`: stands for a checkpoint that runs code when read."""
+    """Stands for a checkpoint that runs code when read: sets ``builtins.fsenav_payload_ran``."""
 
-    def __reduce__(self) -> tuple[Any, tuple[str]]:
-        return (_record, ("ran",))
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        return (exec, ("import builtins; builtins.fsenav_payload_ran = True",))
 
 
 @pytest.fixture(scope="module")
@@ -69,11 +63,11 @@ def test_a_checkpoint_that_would_run_code_is_refused_unrun(tmp_path: Path) -> No
     torch.save({"format": "fsenav-global-policy", "hook": _Payload()}, zipped)
     bare = tmp_path / "bare.pt"
     bare.write_bytes(pickle.dumps({"hook": _Payload()}, protocol=2))
-    RAN.clear()
+    vars(builtins).pop("fsenav_payload_ran", None)
     for path in (zipped, bare):
         with pytest.raises(PolicyCheckpointError, match=rf"{path.stem}\.pt: unreadable") as err:
             load_policy(path, ["fse"])
         assert "\n" not in str(err.value)
-    assert RAN == []
+    assert not hasattr(builtins, "fsenav_payload_ran")
     pickle.loads(bare.read_bytes())  # the payload does run when unpickled unchecked
-    assert RAN == ["ran"]
+    assert vars(builtins).pop("fsenav_payload_ran")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import builtins
 from pathlib import Path
 
 import numpy as np
@@ -143,19 +144,11 @@ def test_fresh_run_refuses_to_overwrite(run_dir: Path) -> None:
         train(cfg)
 
 
-RAN: list[str] = []
-"""What :func:`_record` was called with: stays empty unless an unpickler ran the payload."""
-
-
-def _record(tag: str) -> None:
-    RAN.append(tag)
-
-
 class _Payload:
-    """Unpickles by calling :func:`_record`: stands for a zip entry that runs code when read."""
+    """Stands for a zip entry that runs code when read: sets ``builtins.fsenav_payload_ran``."""
 
     def __reduce__(self) -> tuple[object, tuple[str]]:
-        return (_record, ("ran",))
+        return (exec, ("import builtins; builtins.fsenav_payload_ran = True",))
 
 
 def _rewrite_data(source: Path, target: Path, **entries: object) -> None:
@@ -215,7 +208,7 @@ def test_truncated_or_tampered_resume_zip_gives_one_line_unrun(
     _rewrite_data(latest, foreign, my_hook=_Payload())
     cfg = TrainConfig.from_preset("fse", "debug", workers=1, out_dir=str(tmp_path), progress=False)
     venv = make_vec_env(cfg, 0)
-    RAN.clear()
+    vars(builtins).pop("fsenav_payload_ran", None)
     try:
         for path in (cut, window, foreign):
             with pytest.raises(TrainError, match=rf"{path.stem}\.zip") as err:
@@ -226,4 +219,4 @@ def test_truncated_or_tampered_resume_zip_gives_one_line_unrun(
         load_checkpoint(policy_class, cfg, venv)  # the class is rebuilt from the config
     finally:
         venv.close()
-    assert RAN == []
+    assert not hasattr(builtins, "fsenav_payload_ran")

@@ -40,6 +40,7 @@ from fsenav.core.categories import CATEGORIES, GOAL_CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.core.habitat import MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.io.atomic import atomic_path, write_json_atomic
+from fsenav.io.tensor_files import UnreadableTensorFileError, load_tensors
 from fsenav.perception.rednet import RedNet, RedNetConfig
 from fsenav.perception.seg_dataset import AugmentConfig, FrameBatch, augment_batch, load_dataset
 from fsenav.perception.segmenter import DepthFormat, Segmenter, save_checkpoint
@@ -248,13 +249,10 @@ def _restore(run: _Run) -> None:
     path = run.out / "train_state.pt"
     if not path.is_file():
         raise FsenavError(f"--resume given but {path} does not exist")
-    try:  # weights_only: a tampered file cannot run code while it is read
-        saved = torch.load(path, map_location=run.device, weights_only=True)
-    except Exception as err:  # torch raises many types for a truncated or tampered file
-        raise FsenavError(
-            f"cannot read {path}: unreadable or holds more than tensors and plain values "
-            f"({type(err).__name__}); start a fresh run without --resume"
-        ) from None
+    try:
+        saved = load_tensors(path, run.device)
+    except UnreadableTensorFileError as err:
+        raise FsenavError(f"{path}: {err}; start a fresh run without --resume") from None
     if saved["config"]["preset"] != run.config.preset:
         raise FsenavError(
             f"{path} is a {saved['config']['preset']} run, not {run.config.preset}; "

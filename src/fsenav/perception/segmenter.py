@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.core.habitat import MAX_DEPTH_M, MIN_DEPTH_M
+from fsenav.io.tensor_files import UnreadableTensorFileError, load_tensors
 from fsenav.perception.rednet import RedNet, RedNetConfig
 
 ScoreArray = NDArray[np.float32]
@@ -222,13 +223,10 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
             f"no segmentation checkpoint at {path}; train one with `fsenav seg train` "
             "or use the ground-truth segmenter ('gt')"
         )
-    try:  # weights_only: a tampered file cannot run code while it is read
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:  # torch raises many types for a truncated or tampered file
-        raise CheckpointError(
-            f"cannot read segmentation checkpoint {path}: unreadable or holds more than "
-            f"tensors and plain values ({type(err).__name__})"
-        ) from None
+    try:
+        payload = load_tensors(path)
+    except UnreadableTensorFileError as err:
+        raise CheckpointError(f"cannot read segmentation checkpoint {path}: {err}") from None
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{path} is not an fsenav segmentation checkpoint")
     categories = tuple(payload["categories"])

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from fsenav.core.errors import FsenavError
+from fsenav.io.tensor_files import UnreadableTensorFileError, load_tensors
 from fsenav.policy.architecture import build_policy
 from fsenav.policy.networks import PolicyNetConfig
 from fsenav.policy.policy_io import PolicyIOConfig
@@ -124,12 +125,9 @@ def _read(path: Path, expected: str) -> dict[str, Any]:
             f"train one with `fsenav train --method {expected.split('|')[0]} --out DIR`)"
         )
     try:
-        doc = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises many types for a truncated or tampered file
-        raise PolicyCheckpointError(
-            f"{path}: unreadable or holds more than tensors and plain values "
-            f"({type(exc).__name__}); expected a {expected} checkpoint"
-        ) from None
+        doc = load_tensors(path)
+    except UnreadableTensorFileError as exc:
+        raise PolicyCheckpointError(f"{path}: {exc}; expected a {expected} checkpoint") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise PolicyCheckpointError(
             f"{path}: not an fsenav global-policy checkpoint (expected a {expected} one "
