@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import builtins
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -20,7 +21,6 @@ from fsenav.perception.segmenter import (
     ObservationError,
     Segmenter,
     SegmenterOutputError,
-    benchmark_segmenter,
     load_segmenter,
     save_checkpoint,
 )
@@ -163,6 +163,30 @@ def test_missing_or_corrupt_checkpoints_are_user_errors(tmp_path: Path) -> None:
         LearnedSegmenter(junk)
 
 
+class _Payload:
+    """Stands for a checkpoint that runs code when read: sets ``builtins.fsenav_payload_ran``."""
+
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        return (exec, ("import builtins; builtins.fsenav_payload_ran = True",))
+
+
+def test_truncated_and_code_running_checkpoints_give_one_line_unrun(
+    checkpoint: Path, tmp_path: Path
+) -> None:
+    """A cut file and a torch.save holding a code-running object: one-line CheckpointError,
+    and the object's code never runs."""
+    cut = tmp_path / "cut.pt"
+    cut.write_bytes(checkpoint.read_bytes()[:2000])
+    tampered = tmp_path / "tampered.pt"
+    torch.save({"format": "fsenav-rednet", "hook": _Payload()}, tampered)
+    vars(builtins).pop("fsenav_payload_ran", None)
+    for path in (cut, tampered):
+        with pytest.raises(CheckpointError, match=rf"cannot read .*{path.stem}\.pt") as err:
+            LearnedSegmenter(path)
+        assert "\n" not in str(err.value)
+    assert not hasattr(builtins, "fsenav_payload_ran")
+
+
 def test_normalised_depth_is_denormalised_over_the_range() -> None:
     """d in [0, 1] maps to min + d * (max - min) metres (not SemExp's min + d * max)."""
     depth = DepthFormat(min_depth_m=0.5, max_depth_m=5.0)
@@ -222,10 +246,3 @@ def test_missing_checkpoint_says_how_to_get_one(tmp_path: Path) -> None:
     with pytest.raises(CheckpointError, match="fsenav seg train") as err:
         load_segmenter(str(missing))
     assert "nothing_here.pt" in str(err.value)
-
-
-def test_benchmark_reports_inference_time() -> None:
-    """benchmark_segmenter times segment() and reports the median in milliseconds."""
-    report = benchmark_segmenter(width_px=32, height_px=24, num_threads=1, repeats=3, warmup=1)
-    assert report["frame"] == "32x24" and report["median_ms"] > 0
-    assert report["min_ms"] <= report["median_ms"] <= report["p90_ms"] + 1e-9

@@ -3,7 +3,6 @@ and the pipeline of one global step with its excluded goals."""
 
 from fsenav.frontier.candidates import (
     FrontierCandidates,
-    benchmark_frontier,
     compute_frontier_candidates,
     frontier_candidates,
 )
@@ -41,7 +40,6 @@ __all__ = [
     "NoFrontierError",
     "RankBy",
     "ScoredFrontier",
-    "benchmark_frontier",
     "compute_frontier_candidates",
     "exclude_disk",
     "exclusion_radius_cells",

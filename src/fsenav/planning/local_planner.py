@@ -27,7 +27,7 @@ from fsenav.core.actions import Action
 from fsenav.core.geometry import Pose2D, wrap_angle
 from fsenav.core.grid import GridSpec
 from fsenav.core.habitat import AGENT_RADIUS_M, FORWARD_STEP_M, TURN_ANGLE_DEG
-from fsenav.planning.distance_field import DistanceField, DistanceFieldCache, mask_digest
+from fsenav.planning.distance_field import DistanceFieldCache, MapDistanceField, mask_digest
 from fsenav.planning.errors import (
     AgentOutsideMapError,
     EmptyGoalError,
@@ -197,7 +197,13 @@ def _padded_window(mask: BoolArray, center_ij: tuple[int, int], radius: int) -> 
 
 @functools.lru_cache(maxsize=8)
 def _sight_samples(radius: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Window indices of 2r+1 samples on the segment from the centre to each cell."""
+    """Window indices of 2r+1 samples on the segment from the centre to each cell.
+
+    Not ``skimage.draw.line``: Bresenham visits one cell per step of the major axis, while
+    rounding both coordinates of 2r+1 samples also visits the cells where the segment crosses
+    a cell corner region (the sets differ for 72 of the 121 cells at r = 5), and the planner's
+    actions depend on this exact rule.
+    """
     offsets = np.arange(-radius, radius + 1)
     t = np.linspace(0.0, 1.0, 2 * radius + 1)
     si = np.rint(offsets[:, None, None] * t[None, None, :]).astype(np.int64) + radius
@@ -425,7 +431,7 @@ class LocalPlanner:
 
     def _short_term_goal(
         self,
-        dist: DistanceField,
+        dist: MapDistanceField,
         traversable: BoolArray,
         agent_ij: tuple[int, int],
         cell_m: float,
@@ -453,7 +459,7 @@ class LocalPlanner:
         pose: Pose2D,
         local_grid: GridSpec,
         traversable: BoolArray,
-        dist: DistanceField,
+        dist: MapDistanceField,
     ) -> Action:
         while self._recovery.queue:
             queued = self._recovery.queue.pop(0)
@@ -466,7 +472,7 @@ class LocalPlanner:
         return self._action_towards(stg_ij, pose, local_grid, dist)
 
     def _action_towards(
-        self, stg_ij: tuple[int, int], pose: Pose2D, grid: GridSpec, dist: DistanceField
+        self, stg_ij: tuple[int, int], pose: Pose2D, grid: GridSpec, dist: MapDistanceField
     ) -> Action:
         fi, fj = grid.xy_to_ij_float(pose.x_m, pose.y_m)
         bearing = math.atan2(stg_ij[0] + 0.5 - fi, stg_ij[1] + 0.5 - fj)
@@ -481,7 +487,7 @@ class LocalPlanner:
         return Action.MOVE_FORWARD
 
     def _turn_towards_lower_side(
-        self, pose: Pose2D, grid: GridSpec, dist: DistanceField, error_deg: float
+        self, pose: Pose2D, grid: GridSpec, dist: MapDistanceField, error_deg: float
     ) -> Action:
         """Short-term goal (nearly) behind: a whole-cell STG cannot tell which way is shorter,
         so turn to the side whose cell one short-term-goal length away is nearer the goal."""
