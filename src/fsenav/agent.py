@@ -30,7 +30,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -43,7 +42,7 @@ from fsenav.core.categories import (
     map_channel,
 )
 from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
-from fsenav.core.grid import shift_cells
+from fsenav.core.grid import largest_component_cells, shift_cells
 from fsenav.core.habitat import FRAME_HEIGHT_PX, FRAME_WIDTH_PX, HFOV_DEG, MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.core.observations import ObservationSpec, check_observations
 from fsenav.frontier import (
@@ -135,17 +134,6 @@ class AgentSnapshot:
     candidates_mask: NDArray[np.bool_]
     plan: PlanStep | None
     trajectory_xy: NDArray[np.float64]
-
-
-def _largest_component(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
-    """(N, 2) cells of the largest 8-connected component of ``mask``."""
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(
-        mask.astype(np.uint8), connectivity=8
-    )
-    if count <= 1:
-        return np.zeros((0, 2), np.int64)
-    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    return np.argwhere(labels == best).astype(np.int64)
 
 
 @dataclass(eq=False)
@@ -409,7 +397,7 @@ class NavAgent:
         channel = self.mapper.local_map[map_channel(cat_id)] > 0
         if int(channel.sum()) < self.config.target_min_cells:
             return None
-        cells = _largest_component(channel)
+        cells = largest_component_cells(channel)
         if len(cells) < self.config.target_min_cells:
             return None
         offset = np.asarray(self.mapper.local_offset_ij, np.int64)
