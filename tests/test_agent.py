@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from fsenav.agent import AgentConfig, NavAgent, RandomWalkAgent
-from fsenav.core.observations import ObservationFieldError
+from fsenav.core.observations import CameraConfig, ObservationFieldError
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.classical import NearestFrontierSelector
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episodes import load_split
 
-SIZE = {"width_px": 160, "height_px": 120}
+CAMERA = CameraConfig(width_px=160, height_px=120)
 DATASET = Path(__file__).resolve().parents[1] / "data" / "objectnav"
 EPISODES = load_split(DATASET, "val")
 EASY = min(range(len(EPISODES)), key=lambda i: EPISODES[i].info.geodesic_distance)
@@ -23,14 +23,14 @@ EASY = min(range(len(EPISODES)), key=lambda i: EPISODES[i].info.geodesic_distanc
 
 @pytest.fixture(scope="module")
 def env() -> Iterator[ObjectNavEnv]:
-    e = ObjectNavEnv.from_dataset(DATASET, "val", EnvConfig(semantic_sensor=True, **SIZE))
+    e = ObjectNavEnv.from_dataset(DATASET, "val", EnvConfig(semantic_sensor=True, camera=CAMERA))
     yield e
     e.close()
 
 
 def _frontier_agent() -> NavAgent:
     return NavAgent(
-        NearestFrontierSelector(), GroundTruthSegmenter(), AgentConfig(downsample=1, **SIZE)
+        NearestFrontierSelector(), GroundTruthSegmenter(), AgentConfig(downsample=1, camera=CAMERA)
     )
 
 

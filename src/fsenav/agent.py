@@ -37,8 +37,7 @@ from fsenav.core.categories import (
 )
 from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
 from fsenav.core.grid import shift_cells
-from fsenav.core.habitat import FRAME_HEIGHT_PX, FRAME_WIDTH_PX, HFOV_DEG, MAX_DEPTH_M, MIN_DEPTH_M
-from fsenav.core.observations import ObservationSpec, check_observations
+from fsenav.core.observations import CameraConfig, ObservationSpec, check_observations
 from fsenav.frontier import FrontierConfig, extract_frontiers, frontier_candidates, score_frontiers
 from fsenav.mapping import MapperConfig, SemanticMapper
 from fsenav.perception.segmenter import Segmenter
@@ -57,18 +56,9 @@ from fsenav.policy.classical import RandomSampleSelector
 class AgentConfig:
     """Settings of :class:`NavAgent` (defaults: Habitat's ObjectNav agent, the paper's FSE)."""
 
-    width_px: int = FRAME_WIDTH_PX
-    """Width of the incoming frames."""
-    height_px: int = FRAME_HEIGHT_PX
-    """Height of the incoming frames."""
-    hfov_deg: float = HFOV_DEG
-    """Horizontal field of view of the camera."""
-    min_depth_m: float = MIN_DEPTH_M
-    """Depth sensor minimum (Habitat clips here; a normalised 0 means no reading)."""
-    max_depth_m: float = MAX_DEPTH_M
-    """Depth sensor maximum."""
-    depth_normalized: bool = True
-    """Depth arrives normalised to [0, 1] over [min, max] (Habitat's default)."""
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    """The camera of the incoming frames: their size, field of view, depth range and encoding
+    (the simulator's :attr:`fsenav.sim.env.EnvConfig.camera`)."""
     downsample: int = 4
     """Frames are processed at every ``downsample``-th pixel (640x480 -> 160x120)."""
     global_step_interval: int = 25
@@ -92,15 +82,12 @@ class AgentConfig:
     @property
     def processing_intrinsics(self) -> CameraIntrinsics:
         """The camera as the mapper sees it, after downsampling."""
-        return CameraIntrinsics.from_hfov_deg(
-            self.width_px // self.downsample, self.height_px // self.downsample, self.hfov_deg
-        )
+        return self.camera.intrinsics.scaled(self.downsample)
 
     @property
     def observation_spec(self) -> ObservationSpec:
-        return ObservationSpec(
-            self.width_px, self.height_px, self.depth_normalized, self.max_depth_m
-        )
+        """What :func:`~fsenav.core.observations.check_observations` verifies of each input."""
+        return ObservationSpec(self.camera)
 
 
 @dataclass(frozen=True, eq=False)
@@ -329,13 +316,13 @@ class NavAgent:
 
     def _depth_metres(self, depth: NDArray[np.floating]) -> NDArray[np.float32]:
         """Habitat depth -> metres; readings at the clipping limits mean no return (0)."""
-        cfg = self.config
+        cam = self.config.camera
         d = depth[..., 0].astype(np.float32)
-        if cfg.depth_normalized:
+        if cam.normalize_depth:
             valid = d > 1e-4
-            metres = cfg.min_depth_m + d * (cfg.max_depth_m - cfg.min_depth_m)
+            metres = cam.min_depth_m + d * (cam.max_depth_m - cam.min_depth_m)
         else:
-            valid = d > cfg.min_depth_m + 1e-4
+            valid = d > cam.min_depth_m + 1e-4
             metres = d
         return np.where(valid, metres, 0.0).astype(np.float32)
 

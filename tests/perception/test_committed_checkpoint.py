@@ -8,11 +8,13 @@ from pathlib import Path
 import numpy as np
 
 from fsenav.core.categories import category_id
+from fsenav.core.observations import CameraConfig
 from fsenav.perception.segmenter import DEFAULT_CHECKPOINT, load_segmenter
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.renderer import Renderer, RendererConfig
 
 DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
+CAMERA = CameraConfig(width_px=160, height_px=120)
 
 
 def test_committed_weights_are_small_and_load() -> None:
@@ -24,11 +26,9 @@ def test_committed_weights_are_small_and_load() -> None:
 def test_goal_objects_are_found_from_their_view_points() -> None:
     """Looking at the goal from a view point of 8 val episodes, the learned segmenter's mask of
     the goal category overlaps the ground truth with IoU > 0.3 on most of them."""
-    env = ObjectNavEnv.from_dataset(
-        DATASET, "val", EnvConfig(width_px=160, height_px=120, semantic_sensor=True)
-    )
+    env = ObjectNavEnv.from_dataset(DATASET, "val", EnvConfig(camera=CAMERA, semantic_sensor=True))
     segmenter = load_segmenter("learned")
-    renderer = Renderer(RendererConfig(width_px=160, height_px=120))
+    renderer = Renderer(RendererConfig(CAMERA))
     ious = []
     for index in range(0, 200, 25):
         env.reset(options={"episode_index": index})

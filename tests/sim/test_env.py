@@ -12,6 +12,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from fsenav.core.geometry import heading_to_quaternion
+from fsenav.core.observations import CameraConfig
 from fsenav.sim.env import EnvConfig, ObjectNavEnv, benchmark_env_steps
 from fsenav.sim.episode_generation import generate_scene_episodes
 from fsenav.sim.kinematics import Action, ActuationNoiseConfig
@@ -27,7 +28,7 @@ OBJECTS = (
 )
 SCENE = walled_room(6.0, 4.0, wall_x_m=3.0, gap_z_m=(0.0, 1.0), objects=OBJECTS)
 EPISODES, _ = generate_scene_episodes(SCENE, 6, np.random.default_rng(0))
-SMALL = EnvConfig(width_px=64, height_px=48, semantic_sensor=True)
+SMALL = EnvConfig(camera=CameraConfig(width_px=64, height_px=48), semantic_sensor=True)
 
 
 def _load(scene_id: str) -> Scene:
@@ -55,8 +56,7 @@ def _oracle_action(env: ObjectNavEnv, info: dict) -> Action:
 def test_check_env_passes() -> None:
     """gymnasium's env checker accepts the env (Dict of images, noise on)."""
     cfg = EnvConfig(
-        width_px=32,
-        height_px=24,
+        camera=CameraConfig(width_px=32, height_px=24),
         semantic_sensor=True,
         actuation_noise=ActuationNoiseConfig(),
         depth_noise=DepthNoiseConfig(),
@@ -88,8 +88,7 @@ def test_same_seed_same_observations() -> None:
     """With actuation and depth noise on, the same seed and actions give identical
     observations; another seed gives different ones."""
     cfg = EnvConfig(
-        width_px=32,
-        height_px=24,
+        camera=CameraConfig(width_px=32, height_px=24),
         actuation_noise=ActuationNoiseConfig(),
         depth_noise=DepthNoiseConfig(),
     )
@@ -162,7 +161,9 @@ def test_early_stop_fails_with_spl_zero(env: ObjectNavEnv) -> None:
 def test_truncated_at_max_steps() -> None:
     """Without STOP the episode is truncated (not terminated) after max_steps actions, with
     success 0 even next to the goal."""
-    e = ObjectNavEnv(EPISODES, _load, EnvConfig(width_px=16, height_px=12, max_steps=3))
+    e = ObjectNavEnv(
+        EPISODES, _load, EnvConfig(camera=CameraConfig(width_px=16, height_px=12), max_steps=3)
+    )
     e.reset(seed=0)
     flags = [e.step(Action.TURN_LEFT)[2:4] for _ in range(3)]
     assert flags == [(False, False), (False, False), (False, True)]

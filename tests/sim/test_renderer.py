@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from fsenav.core.errors import FsenavError
+from fsenav.core.observations import CameraConfig
 from fsenav.sim import renderer as renderer_module
 from fsenav.sim.primitives import Appearance, box
 from fsenav.sim.renderer import (
@@ -54,7 +55,7 @@ def cube_at(center: tuple[float, float, float], half_m: float, instance_id: int)
 
 @pytest.fixture(scope="module")
 def renderer() -> Iterator[Renderer]:
-    with Renderer(RendererConfig(width_px=W, height_px=H)) as r:
+    with Renderer(RendererConfig(CameraConfig(width_px=W, height_px=H))) as r:
         yield r
 
 
@@ -138,7 +139,7 @@ def test_output_types_and_shapes(renderer: Renderer) -> None:
     assert frame.rgb.dtype == np.uint8 and frame.rgb.shape == (H, W, 3)
     assert frame.depth_m.dtype == np.float32 and frame.depth_m.shape == (H, W)
     assert frame.instance_id.dtype == np.int32 and frame.instance_id.shape == (H, W)
-    with Renderer(RendererConfig(width_px=96, height_px=64)) as small:
+    with Renderer(RendererConfig(CameraConfig(width_px=96, height_px=64))) as small:
         small.load_scene(scene_of(wall_facing_camera(2.0)))
         assert small.render(ORIGIN, 0.0).rgb.shape == (64, 96, 3)
         small.set_resolution(40, 30)
@@ -153,7 +154,7 @@ def test_same_scene_and_pose_give_identical_frames(renderer: Renderer) -> None:
     pose = (np.array([2.0, 0.0, 2.0]), 0.7)
     renderer.load_scene(scene)
     a, b = renderer.render(*pose), renderer.render(*pose)
-    with Renderer(RendererConfig(width_px=W, height_px=H)) as other:
+    with Renderer(RendererConfig(CameraConfig(width_px=W, height_px=H))) as other:
         other.load_scene(scene)
         c = other.render(*pose)
         d = renderer.render(*pose)  # the other renderer's context was current
@@ -166,8 +167,8 @@ def test_same_scene_and_pose_give_identical_frames(renderer: Renderer) -> None:
 def test_frustum_culling_changes_nothing_in_the_image() -> None:
     """Drawing only the chunks that meet the view gives the same frames as drawing all."""
     scene = synthetic_benchmark_scene(seed=2, rooms_per_side=2)
-    culled_cfg = RendererConfig(width_px=W, height_px=H)
-    full_cfg = RendererConfig(width_px=W, height_px=H, frustum_culling=False)
+    culled_cfg = RendererConfig(CameraConfig(width_px=W, height_px=H))
+    full_cfg = RendererConfig(CameraConfig(width_px=W, height_px=H), frustum_culling=False)
     with Renderer(culled_cfg) as culled, Renderer(full_cfg) as full:
         culled.load_scene(scene)
         full.load_scene(scene)
@@ -180,7 +181,7 @@ def test_frustum_culling_changes_nothing_in_the_image() -> None:
 
 def test_frustum_planes_keep_points_ahead_and_drop_points_behind() -> None:
     """A point 3 m ahead is inside all six planes; points behind or far to the side are not."""
-    config = RendererConfig(width_px=W, height_px=H)
+    config = RendererConfig(CameraConfig(width_px=W, height_px=H))
     eye = np.array([1.0, CAMERA_Y, 2.0])
     heading = math.pi / 2  # looking along -x
     planes = frustum_planes(projection_matrix(config) @ view_matrix(eye, heading))
@@ -234,14 +235,14 @@ def test_config_gives_habitat_intrinsics_and_refuses_nonsense() -> None:
     assert (k.width_px, k.height_px) == (640, 480)
     assert k.fx_px == pytest.approx(320.0 / math.tan(math.radians(39.5)))
     with pytest.raises(ValueError):
-        RendererConfig(width_px=0)
+        RendererConfig(CameraConfig(width_px=0))
     with pytest.raises(ValueError):
         RendererConfig(near_m=2.0, far_m=1.0)
 
 
 def test_render_after_close_is_refused() -> None:
     """A closed renderer says so instead of touching a released context."""
-    r = Renderer(RendererConfig(width_px=8, height_px=8))
+    r = Renderer(RendererConfig(CameraConfig(width_px=8, height_px=8)))
     r.close()
     r.close()  # closing twice is harmless
     with pytest.raises(RuntimeError):
@@ -267,7 +268,9 @@ def test_missing_egl_is_a_one_line_error_naming_packages(monkeypatch: pytest.Mon
 def test_benchmark_reports_fps() -> None:
     """benchmark_render returns a positive median frame rate for the given size."""
     scene = synthetic_benchmark_scene(rooms_per_side=1)
-    result = benchmark_render(scene, RendererConfig(width_px=64, height_px=48), frames=5)
+    result = benchmark_render(
+        scene, RendererConfig(CameraConfig(width_px=64, height_px=48)), frames=5
+    )
     assert result["frames"] == 5 and result["width_px"] == 64
     assert float(result["fps_median"]) > 0.0
     assert result["triangles"] == scene.mesh.num_triangles

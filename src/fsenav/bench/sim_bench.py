@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from fsenav.core.observations import CameraConfig
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episode_generation import generate_split
 from fsenav.sim.episodes import DatasetSceneLoader, load_split, scene_seeds
@@ -76,7 +77,8 @@ def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, An
     scene = generate_house(seeds[0])
     result["triangles"] = scene.mesh.num_triangles
     for width, height in ((640, 480), (160, 120)):
-        r = benchmark_render(scene, RendererConfig(width_px=width, height_px=height), config.frames)
+        camera = CameraConfig(width_px=width, height_px=height)
+        r = benchmark_render(scene, RendererConfig(camera), config.frames)
         result[f"render_fps_{width}x{height}"] = r["fps_median"]
         result[f"render_ms_{width}x{height}"] = r["ms_per_frame_median"]
         result["gl_renderer"] = r["gl_renderer"]
@@ -84,9 +86,8 @@ def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, An
     stress = synthetic_benchmark_scene()
     result["stress_triangles"] = stress.mesh.num_triangles
     for width, height in ((640, 480), (160, 120)):
-        r = benchmark_render(
-            stress, RendererConfig(width_px=width, height_px=height), config.frames
-        )
+        camera = CameraConfig(width_px=width, height_px=height)
+        r = benchmark_render(stress, RendererConfig(camera), config.frames)
         result[f"stress_render_fps_{width}x{height}"] = r["fps_median"]
     result.update(_env_step_rate(config))
     return result

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
+from fsenav.core.observations import CameraConfig
 from fsenav.io.atomic import write_json_atomic
 from fsenav.sim.houses import generate_house
 from fsenav.sim.kinematics import Action, AgentState, step_agent
@@ -35,10 +36,8 @@ class TourConfig:
 
     house_seed: int = 1_000_000
     """Generator seed of the house (the first house of the val split's seed range)."""
-    width_px: int = 640
-    """Frame width (Habitat's default)."""
-    height_px: int = 480
-    """Frame height."""
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    """The camera of the frames (Habitat's 640x480 by default)."""
     max_steps: int = 400
     """Step budget of the whole tour."""
     room_reach_m: float = 0.5
@@ -101,7 +100,7 @@ def record_tour(out_dir: Path, config: TourConfig = TourConfig()) -> dict[str, A
     """
     scene = generate_house(config.house_seed)
     grid = NavGrid.from_scene(scene)
-    with Renderer(RendererConfig(width_px=config.width_px, height_px=config.height_px)) as r:
+    with Renderer(RendererConfig(config.camera)) as r:
         r.load_scene(scene)
         frames, path, visited = _walk(scene, grid, config, r)
     out_dir.mkdir(parents=True, exist_ok=True)

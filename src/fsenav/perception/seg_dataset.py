@@ -44,6 +44,7 @@ from tqdm import tqdm
 from fsenav.core.categories import CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.core.habitat import CAMERA_HEIGHT_M, HFOV_DEG
+from fsenav.core.observations import CameraConfig
 from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.sim.episodes import scene_seeds
 from fsenav.sim.houses import generate_house
@@ -266,12 +267,13 @@ def render_scene_frames(
         centres.reshape(-1, 2),
     )
     lookup = scene.instance_to_category_ids()
-    renderer_config = RendererConfig(
+    camera = CameraConfig(
         width_px=config.width_px,
         height_px=config.height_px,
         hfov_deg=config.hfov_deg,
         camera_height_m=config.camera_height_m,
     )
+    renderer_config = RendererConfig(camera)
     n, h, w = len(poses), config.height_px, config.width_px
     batch = FrameBatch(
         rgb=np.zeros((n, h, w, 3), np.uint8),

@@ -23,15 +23,8 @@ from numpy.typing import NDArray
 from fsenav.core.categories import GOAL_CATEGORIES, NUM_CATEGORIES
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import world_to_episodic
-from fsenav.core.habitat import (
-    CAMERA_HEIGHT_M,
-    FRAME_HEIGHT_PX,
-    FRAME_WIDTH_PX,
-    HFOV_DEG,
-    MAX_DEPTH_M,
-    MAX_EPISODE_STEPS,
-    MIN_DEPTH_M,
-)
+from fsenav.core.habitat import MAX_EPISODE_STEPS
+from fsenav.core.observations import CameraConfig
 from fsenav.sim import metrics
 from fsenav.sim.episodes import DatasetSceneLoader, ObjectNavEpisode, load_split
 from fsenav.sim.kinematics import (
@@ -67,20 +60,8 @@ class FrameRenderer(Protocol):
 class EnvConfig:
     """Sensors, episode limits and motion of :class:`ObjectNavEnv` (Habitat ObjectNav defaults)."""
 
-    width_px: int = FRAME_WIDTH_PX
-    """Image width, pixels."""
-    height_px: int = FRAME_HEIGHT_PX
-    """Image height, pixels."""
-    hfov_deg: float = HFOV_DEG
-    """Horizontal field of view, degrees."""
-    camera_height_m: float = CAMERA_HEIGHT_M
-    """Camera height above the floor, metres."""
-    min_depth_m: float = MIN_DEPTH_M
-    """Depth readings are clipped below at this distance, metres."""
-    max_depth_m: float = MAX_DEPTH_M
-    """Depth readings are clipped above at this distance, metres."""
-    normalize_depth: bool = True
-    """Report depth as ``(d - min) / (max - min)`` in [0, 1] (Habitat's default)."""
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    """Frame size, field of view, camera height, depth range and encoding."""
     semantic_sensor: bool = False
     """Add the ground-truth ``semantic`` observation (1-based category ids, 0 background)."""
     max_steps: int = MAX_EPISODE_STEPS
@@ -103,8 +84,6 @@ class EnvConfig:
     """Scenes (with their grids) kept in memory across episodes."""
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.min_depth_m < self.max_depth_m:
-            raise ValueError("need 0 <= min_depth_m < max_depth_m")
         if self.max_steps < 1 or self.scene_cache_size < 1:
             raise ValueError("max_steps and scene_cache_size must be at least 1")
 
@@ -216,8 +195,8 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
 
     def _make_observation_space(self) -> spaces.Dict:
         cfg = self.config
-        h, w = cfg.height_px, cfg.width_px
-        lo, hi = (0.0, 1.0) if cfg.normalize_depth else (cfg.min_depth_m, cfg.max_depth_m)
+        h, w = cfg.camera.height_px, cfg.camera.width_px
+        lo, hi = cfg.camera.depth_range
         obs: dict[str, spaces.Space[Any]] = {
             "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
             "depth": spaces.Box(lo, hi, (h, w, 1), np.float32),
@@ -367,15 +346,7 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
 
     def _get_renderer(self) -> FrameRenderer:
         if self._renderer is None:
-            cfg = self.config
-            self._renderer = Renderer(
-                RendererConfig(
-                    width_px=cfg.width_px,
-                    height_px=cfg.height_px,
-                    hfov_deg=cfg.hfov_deg,
-                    camera_height_m=cfg.camera_height_m,
-                )
-            )
+            self._renderer = Renderer(RendererConfig(self.config.camera))
         return self._renderer
 
     def _goal_field(self, episode: ObjectNavEpisode) -> DistanceField:
@@ -402,10 +373,11 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
         depth = frame.depth_m
         if cfg.depth_noise is not None:
             depth = apply_depth_noise(depth, self.np_random, cfg.depth_noise)
-        depth = np.clip(depth, cfg.min_depth_m, cfg.max_depth_m).astype(np.float32, copy=False)
-        if cfg.normalize_depth:
-            depth -= np.float32(cfg.min_depth_m)
-            depth *= np.float32(1.0 / (cfg.max_depth_m - cfg.min_depth_m))
+        cam = cfg.camera
+        depth = np.clip(depth, cam.min_depth_m, cam.max_depth_m).astype(np.float32, copy=False)
+        if cam.normalize_depth:
+            depth -= np.float32(cam.min_depth_m)
+            depth *= np.float32(1.0 / (cam.max_depth_m - cam.min_depth_m))
             np.clip(depth, 0.0, 1.0, out=depth)
         gps, compass = world_to_episodic(
             self._state.position,
@@ -415,7 +387,7 @@ class ObjectNavEnv(gym.Env[Observation, np.int64]):
         )
         obs: Observation = {
             "rgb": frame.rgb,
-            "depth": depth.reshape(cfg.height_px, cfg.width_px, 1),
+            "depth": depth.reshape(cam.height_px, cam.width_px, 1),
             "objectgoal": np.array([self.episode.goal_task_id], dtype=np.int64),
             "gps": gps.astype(np.float32),
             "compass": np.array([compass], dtype=np.float32),
@@ -464,10 +436,10 @@ def benchmark_env_steps(env: ObjectNavEnv, num_steps: int = 200, seed: int = 0) 
         elapsed += time.perf_counter() - t0
         if terminated or truncated:
             env.reset()
-    cfg = env.config
+    cam = env.config.camera
     rate = num_steps / elapsed if elapsed > 0 else math.inf
     return {
-        f"env_steps_per_s_{cfg.width_px}x{cfg.height_px}": rate,
+        f"env_steps_per_s_{cam.width_px}x{cam.height_px}": rate,
         "env_step_ms": 1000.0 * elapsed / max(num_steps, 1),
         "steps": num_steps,
     }

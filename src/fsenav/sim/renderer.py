@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from types import TracebackType
 from typing import Any
@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import CameraIntrinsics, forward_xz
-from fsenav.core.habitat import CAMERA_HEIGHT_M, FRAME_HEIGHT_PX, FRAME_WIDTH_PX, HFOV_DEG
+from fsenav.core.observations import CameraConfig
 from fsenav.sim.primitives import Appearance, box, cylinder
 from fsenav.sim.scene import Lighting, Pattern, Room, Scene, SceneMesh
 
@@ -54,16 +54,14 @@ class RendererUnavailableError(FsenavError):
 
 @dataclass(frozen=True)
 class RendererConfig:
-    """Image size and camera of a :class:`Renderer` (Habitat ObjectNav defaults)."""
+    """Image size and camera of a :class:`Renderer` (Habitat ObjectNav defaults).
 
-    width_px: int = FRAME_WIDTH_PX
-    """Image width in pixels."""
-    height_px: int = FRAME_HEIGHT_PX
-    """Image height in pixels."""
-    hfov_deg: float = HFOV_DEG
-    """Horizontal field of view in degrees (the vertical one follows from the aspect ratio)."""
-    camera_height_m: float = CAMERA_HEIGHT_M
-    """Height of the optical centre above the agent's base (the floor), metres."""
+    The renderer reads the camera's size, field of view and height; depth comes out in metres,
+    unclipped (the env applies the camera's depth range and encoding).
+    """
+
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    """Image size, field of view and height of the optical centre above the floor."""
     near_m: float = 0.05
     """Near clipping distance along the optical axis, metres; closer surfaces are not drawn."""
     far_m: float = 50.0
@@ -74,17 +72,13 @@ class RendererConfig:
     """Skip 2 m ground-plane chunks of the mesh that lie outside the view (same image, faster)."""
 
     def __post_init__(self) -> None:
-        if self.width_px < 1 or self.height_px < 1:
-            raise ValueError(f"image size must be positive, got {self.width_px}x{self.height_px}")
-        if not 0.0 < self.hfov_deg < 180.0:
-            raise ValueError(f"hfov_deg must lie in (0, 180), got {self.hfov_deg}")
         if not 0.0 < self.near_m < self.far_m:
             raise ValueError(f"need 0 < near_m < far_m, got {self.near_m}, {self.far_m}")
 
     @property
     def intrinsics(self) -> CameraIntrinsics:
         """The pinhole camera these settings describe."""
-        return CameraIntrinsics.from_hfov_deg(self.width_px, self.height_px, self.hfov_deg)
+        return self.camera.intrinsics
 
 
 @dataclass
@@ -272,7 +266,7 @@ class Renderer:
 
     Example::
 
-        with Renderer(RendererConfig(width_px=160, height_px=120)) as renderer:
+        with Renderer(RendererConfig(CameraConfig(width_px=160, height_px=120))) as renderer:
             renderer.load_scene(scene)
             frame = renderer.render((1.0, 0.0, 2.0), heading_rad=0.0)
 
@@ -300,7 +294,7 @@ class Renderer:
         self._scene: Scene | None = None
         self._closed = False
         self._set_lighting(Lighting(), wall_height_m=2.7)
-        self.set_resolution(config.width_px, config.height_px)
+        self.set_resolution(config.camera.width_px, config.camera.height_px)
 
     # -- configuration ------------------------------------------------------------------------
 
@@ -317,7 +311,8 @@ class Renderer:
     def set_resolution(self, width_px: int, height_px: int) -> None:
         """Change the image size (the field of view stays); reallocates the framebuffer."""
         with self._ctx:  # another renderer's context may be current
-            self._config = replace(self._config, width_px=width_px, height_px=height_px)
+            camera = self._config.camera.with_size(width_px, height_px)
+            self._config = replace(self._config, camera=camera)
             self._release_framebuffer()
             size = (width_px, height_px)
             self._attachments = [
@@ -392,7 +387,11 @@ class Renderer:
             raise RuntimeError("Renderer.render called after close()")
         with self._ctx:  # another renderer's context may be current
             cfg = self._config
-            eye = np.asarray(position_xyz, np.float64).reshape(3) + (0.0, cfg.camera_height_m, 0.0)
+            eye = np.asarray(position_xyz, np.float64).reshape(3) + (
+                0.0,
+                cfg.camera.camera_height_m,
+                0.0,
+            )
             view_proj = self._proj @ view_matrix(eye, heading_rad)
             self._fbo.use()
             self._fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
@@ -416,7 +415,7 @@ class Renderer:
         return int(self._ctx.CULL_FACE) if self._config.cull_back_faces else 0
 
     def _read_back(self) -> RenderedFrame:
-        h, w = self._config.height_px, self._config.width_px
+        h, w = self._config.camera.height_px, self._config.camera.width_px
         rgb = np.empty((h, w, 3), np.uint8)
         depth = np.empty((h, w), np.float32)
         ids = np.empty((h, w), np.int32)
@@ -616,8 +615,8 @@ def benchmark_render(
         "fps_median": 1.0 / median_s,
         "ms_per_frame_median": 1e3 * median_s,
         "ms_per_frame_p90": 1e3 * float(np.percentile(times, 90)),
-        "width_px": config.width_px,
-        "height_px": config.height_px,
+        "width_px": config.camera.width_px,
+        "height_px": config.camera.height_px,
         "triangles": scene.mesh.num_triangles,
         "frames": len(times),
         "gl_renderer": gl_name,
