@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from fsenav.policy.policy_io import action_mask, decode_action, max_pool
+from fsenav.agent import AgentConfig
+from fsenav.policy.policy_io import PolicyIOConfig, action_mask, decode_action, max_pool
 from fsenav.rl.global_env import (
     EpisodeSourceConfig,
     GlobalEnvConfig,
@@ -158,3 +159,15 @@ def test_max_pool_keeps_every_blocks_maximum() -> None:
     for c, i, j in [(0, 0, 0), (1, 3, 5), (2, 2, 1)]:
         assert pooled[c, i, j] == maps[c, 4 * i : 4 * i + 4, 4 * j : 4 * j + 4].max()
     assert max_pool(maps, 1) is maps
+
+
+def test_presets_read_the_shared_defaults() -> None:
+    """The global step interval is the agent's (25); the paper preset's pooling and goal grid
+    are the policy layout's defaults (2, 16); the defaults are the cpu preset (4, 12)."""
+    cpu, paper = GlobalEnvConfig.preset("cpu"), GlobalEnvConfig.preset("paper")
+    assert cpu.global_step_interval == AgentConfig().global_step_interval == 25
+    assert cpu.agent.global_step_interval == 25
+    assert (paper.pool, paper.semexp_grid) == (PolicyIOConfig().pool, PolicyIOConfig().semexp_grid)
+    assert (paper.pool, paper.semexp_grid) == (2, 16)
+    assert cpu == GlobalEnvConfig() and (cpu.pool, cpu.semexp_grid) == (4, 12)
+    assert paper.io == PolicyIOConfig(method="fse", pool=2, semexp_grid=16)

@@ -53,6 +53,11 @@ Method = Literal["fse", "semexp", "fse-no-frontier-map"]
 METHODS: Final[tuple[str, ...]] = ("fse", "semexp", "fse-no-frontier-map")
 """The learned global policies."""
 
+PAPER_POOL: Final[int] = 2
+"""The paper's max-pooling of the 480-cell crop: a 240 x 240 policy input (paper III.D)."""
+PAPER_SEMEXP_GRID: Final[int] = 16
+"""``G`` of SemExp's ``G x G`` goal grid over the paper's input (blocks of 30 cells, 1.5 m)."""
+
 NUM_ORIENTATION_BINS: Final[int] = 72
 """Heading bins of the ``orientation`` observation (5 degrees each, as the reference code)."""
 
@@ -70,7 +75,7 @@ class PolicyIOConfig:
     out), ``fse-no-frontier-map`` (no frontier channels, frontier out)."""
     local_size_cells: int = 480
     """``L``: edge of the crop, cells of the mapper (the local window's size, 24 m at 5 cm)."""
-    pool: int = 2
+    pool: int = PAPER_POOL
     """Max-pooling factor: policy input ``P = L / pool`` (paper: 480 -> 240)."""
     num_semantic_channels: int = 18
     """``K``: obstacle, explored and the categories (the mapper's first K channels)."""
@@ -78,7 +83,7 @@ class PolicyIOConfig:
     """Also feed the mapper's current-location and visited channels."""
     num_frontiers: int = 4
     """Frontier channels / frontier actions (paper: 4)."""
-    semexp_grid: int = 16
+    semexp_grid: int = PAPER_SEMEXP_GRID
     """``G``: the SemExp goal grid is ``G x G`` over the crop."""
 
     def __post_init__(self) -> None:
@@ -91,7 +96,7 @@ class PolicyIOConfig:
 
     @classmethod
     def for_mapper(
-        cls, method: Method, mapper: MapperConfig, pool: int, grid: int = 16
+        cls, method: Method, mapper: MapperConfig, pool: int, semexp_grid: int
     ) -> PolicyIOConfig:
         """The layout for a mapper's window size and channel count."""
         return cls(
@@ -99,7 +104,7 @@ class PolicyIOConfig:
             local_size_cells=mapper.local_size_cells,
             pool=pool,
             num_semantic_channels=mapper.num_semantic_channels,
-            semexp_grid=grid,
+            semexp_grid=semexp_grid,
         )
 
     @property

@@ -22,10 +22,13 @@ from numpy.typing import NDArray
 from fsenav.agent import AgentConfig, NavAgent
 from fsenav.core.categories import EXPLORED_CHANNEL
 from fsenav.core.errors import FsenavError
+from fsenav.core.observations import CameraConfig
 from fsenav.mapping.semantic_map import MapperConfig
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.classical import RandomSampleSelector
 from fsenav.policy.policy_io import (
+    PAPER_POOL,
+    PAPER_SEMEXP_GRID,
     Method,
     PolicyIOConfig,
     action_mask,
@@ -70,16 +73,23 @@ class EpisodeSourceConfig:
 
 @dataclass(frozen=True)
 class GlobalEnvConfig:
-    """Everything one :class:`GlobalPolicyEnv` needs (picklable, saved with checkpoints)."""
+    """Everything one :class:`GlobalPolicyEnv` needs (picklable, saved with checkpoints).
+
+    The defaults are the ``cpu`` preset (:meth:`preset`).
+    """
 
     method: Method = "fse"
     """``fse``, ``semexp`` or ``fse-no-frontier-map`` (see :mod:`fsenav.policy.policy_io`)."""
     pool: int = 4
-    """Max-pooling of the ``L x L`` crop: 480 cells -> 120 (``cpu``) or 240 (``paper``)."""
+    """Max-pooling of the ``L x L`` crop: 480 cells -> 120 (``cpu``; the paper's 240:
+    :data:`~fsenav.policy.policy_io.PAPER_POOL`)."""
     semexp_grid: int = 12
-    """``G`` of SemExp's ``G x G`` goal grid."""
+    """``G`` of SemExp's ``G x G`` goal grid (``cpu``; the paper's:
+    :data:`~fsenav.policy.policy_io.PAPER_SEMEXP_GRID`)."""
     sim: EnvConfig = field(
-        default_factory=lambda: EnvConfig(width_px=160, height_px=120, semantic_sensor=True)
+        default_factory=lambda: EnvConfig(
+            camera=CameraConfig(width_px=160, height_px=120), semantic_sensor=True
+        )
     )
     """The simulator: training renders at the processing resolution 160x120."""
     mapper: MapperConfig = field(default_factory=MapperConfig)
@@ -88,22 +98,25 @@ class GlobalEnvConfig:
     """Reward scale factors."""
     episodes: EpisodeSourceConfig = field(default_factory=EpisodeSourceConfig)
     """Training episodes."""
-    global_step_interval: int = 25
-    """Low-level steps per global step at most (paper: 25)."""
+    global_step_interval: int = AgentConfig.global_step_interval
+    """Low-level steps per global step at most (the agent's default, the paper's 25)."""
 
     @classmethod
     def preset(cls, name: EnvPreset, method: Method = "fse") -> GlobalEnvConfig:
         """``paper`` (240x240 input), ``cpu`` (120x120) or ``debug`` (tiny map, 64x48 frames)."""
         if name == "paper":
-            return cls(method=method, pool=2, semexp_grid=16)
+            return cls(method=method, pool=PAPER_POOL, semexp_grid=PAPER_SEMEXP_GRID)
         if name == "cpu":
-            return cls(method=method, pool=4, semexp_grid=12)
+            return cls(method=method)
         if name == "debug":
             return cls(
                 method=method,
-                pool=4,
                 semexp_grid=8,
-                sim=EnvConfig(width_px=64, height_px=48, semantic_sensor=True, max_steps=100),
+                sim=EnvConfig(
+                    camera=CameraConfig(width_px=64, height_px=48),
+                    semantic_sensor=True,
+                    max_steps=100,
+                ),
                 mapper=MapperConfig(global_size_m=16.0, local_size_m=8.0, recenter_margin_m=2.0),
                 episodes=EpisodeSourceConfig(num_scenes=1, episodes_per_scene=4),
             )
@@ -123,12 +136,7 @@ class GlobalEnvConfig:
     def agent(self) -> AgentConfig:
         """The agent: frames at the simulator's size, processed as they come (downsample 1)."""
         return AgentConfig(
-            width_px=self.sim.width_px,
-            height_px=self.sim.height_px,
-            hfov_deg=self.sim.hfov_deg,
-            min_depth_m=self.sim.min_depth_m,
-            max_depth_m=self.sim.max_depth_m,
-            depth_normalized=self.sim.normalize_depth,
+            camera=self.sim.camera,
             downsample=1,
             global_step_interval=self.global_step_interval,
             mapper=self.mapper,
