@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from fsenav.core.observations import CameraConfig
 from fsenav.eval.methods import LEARNED, LEARNED_BY_WORLD, default_checkpoint
 from fsenav.eval.runner import EvalConfig, dataset_world, resolve_checkpoint
 from fsenav.policy.checkpoint import load_policy
@@ -71,8 +72,8 @@ def test_an_evaluation_on_the_zoned_split_records_the_zoned_policy(tmp_path: Pat
         dataset_dir=REPO / "data" / "objectnav-zoned",
         episodes=1,
         workers=1,
-        width_px=160,
-        height_px=120,
+        seg="gt",
+        camera=CameraConfig(width_px=160, height_px=120),
     )
     summary = run_evaluation(config, progress=False)
     assert summary["config"]["checkpoint"] == str(LEARNED_BY_WORLD[("semexp", "zoned")])

@@ -12,7 +12,7 @@ Habitat's 640x480 and writes, under the output folder:
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +21,9 @@ from tqdm import tqdm
 
 from fsenav.agent import AgentConfig, NavAgent
 from fsenav.core.errors import FsenavError
+from fsenav.core.observations import CameraConfig
 from fsenav.eval.methods import make_agent, needs_semantic_sensor
-from fsenav.eval.runner import DEFAULT_DATASET_DIR, episode_seed, resolve_split
+from fsenav.eval.runner import DEFAULT_DATASET_DIR, episode_seed, resolve_split, world_checkpoint
 from fsenav.io.atomic import write_json_atomic
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.viz.agent_view import EpisodeRecorder
@@ -38,13 +39,16 @@ class AgentDemoConfig:
     seg: str = "learned"
     """Segmenter spec (``gt``, ``learned``, ...; default: the committed RGB-D segmenter)."""
     split: str = "val"
-    """Split name of the committed dataset, or a dataset folder."""
+    """Split name of ``dataset_dir``, or a dataset folder."""
+    dataset_dir: Path = DEFAULT_DATASET_DIR
+    """Dataset folder for bare split names."""
+    checkpoint: Path | None = None
+    """Policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one of the
+    dataset's world, as ``fsenav eval``)."""
     episode: int = 45
     """Index of the episode within the split."""
-    width_px: int = 640
-    """Frame width."""
-    height_px: int = 480
-    """Frame height."""
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    """The camera the env renders and the agent reads (Habitat's 640x480 by default)."""
     seed: int = 0
     """Run seed (as in ``fsenav eval``)."""
 
@@ -59,17 +63,15 @@ def _house_map(env: ObjectNavEnv, path_xyz: list[np.ndarray], out: Path, label: 
 
 def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -> dict[str, Any]:
     """Run and record one episode; returns (and writes) its metrics."""
-    dataset_dir, split = resolve_split(config.split, DEFAULT_DATASET_DIR)
-    env_cfg = EnvConfig(
-        width_px=config.width_px,
-        height_px=config.height_px,
-        semantic_sensor=needs_semantic_sensor(config.seg),
-    )
+    dataset_dir, split = resolve_split(config.split, config.dataset_dir)
+    checkpoint = world_checkpoint(config.method, config.checkpoint, dataset_dir, split)
+    config = replace(config, checkpoint=checkpoint)
+    env_cfg = EnvConfig(camera=config.camera, semantic_sensor=needs_semantic_sensor(config.seg))
     env = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
     if not 0 <= config.episode < len(env.episodes):
         raise FsenavError(f"--episode {config.episode} is outside 0..{len(env.episodes) - 1}")
-    agent_cfg = AgentConfig(width_px=config.width_px, height_px=config.height_px)
-    agent = make_agent(config.method, config.seg, agent_cfg)
+    agent_cfg = AgentConfig(camera=config.camera)
+    agent = make_agent(config.method, config.seg, agent_cfg, config.checkpoint)
     if not isinstance(agent, NavAgent):
         raise FsenavError(f"the demo draws the agent's map: {config.method!r} has none")
     obs, info = env.reset(options={"episode_index": config.episode})
@@ -111,7 +113,7 @@ def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -
         "video": str(recorded.video) if recorded.video else None,
         "final_map": str(recorded.final_map) if recorded.final_map else None,
         "house_map": str(house),
-        "config": asdict(config),
+        "config": {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()},
     }
     write_json_atomic(out_dir / "metrics.json", metrics)
     return metrics

@@ -94,7 +94,7 @@ def learned_selector(
 
 def make_agent(
     method: str,
-    segmenter_spec: str = "gt",
+    segmenter_spec: str,
     config: AgentConfig | None = None,
     checkpoint: Path | str | None = None,
 ) -> Agent:
@@ -119,16 +119,6 @@ def make_agent(
     learned = method in LEARNED
     selector = learned_selector(method, checkpoint) if learned else SELECTORS[method]()
     return NavAgent(selector, load_segmenter(segmenter_spec), cfg)
-
-
-def default_segmenter(method: str) -> str:
-    """The segmenter a method runs with unless told otherwise.
-
-    The full FSE pipeline and the other learned policies use the learned RGB-D segmenter, as
-    in the paper; the classical baselines keep ground truth, which isolates exploration from
-    perception (RESULTS.md reports both).
-    """
-    return "learned" if method in LEARNED else "gt"
 
 
 def needs_semantic_sensor(segmenter_spec: str) -> bool:

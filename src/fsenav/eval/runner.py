@@ -18,7 +18,7 @@ import os
 import time
 import zlib
 from collections.abc import Iterator, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from fsenav.agent import AgentConfig
 from fsenav.core.errors import FsenavError
+from fsenav.core.observations import CameraConfig
 from fsenav.eval.methods import (
     LEARNED,
     METHODS,
@@ -65,19 +66,19 @@ class EvalConfig:
     """Evaluate only the first N episodes of the split (all by default)."""
     workers: int = 2
     """Parallel worker processes."""
-    seg: str = "gt"
-    """Segmenter spec (``gt``, ``learned``, a checkpoint, ``module:callable``)."""
+    seg: str = "learned"
+    """Segmenter spec (``learned``, ``gt``, a checkpoint, ``module:callable``) of every
+    map-based method alike, so that two runs with default settings differ only in the method
+    (``gt``: ground truth, to isolate exploration from perception)."""
     video: bool = False
     """Write an MP4 per episode under ``OUT/videos``."""
     seed: int = 0
     """Run seed (each episode's agent seed derives from it and the episode id)."""
-    width_px: int = 640
-    """Frame width (Habitat's 640x480 by default)."""
-    height_px: int = 480
-    """Frame height."""
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    """The camera the env renders and the agent reads (Habitat's 640x480 by default)."""
     checkpoint: Path | None = None
-    """Policy checkpoint of a learned method (None: the committed one of the dataset's world,
-    :func:`resolve_checkpoint`; the summary records the one used)."""
+    """Policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one of the
+    dataset's world; the summary records the one used)."""
 
 
 def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
@@ -120,9 +121,17 @@ def resolve_checkpoint(config: EvalConfig, dataset_dir: Path, split: str) -> Pat
     """The policy checkpoint a learned method runs with: ``config.checkpoint``, else the
     committed one of the dataset's world (:func:`fsenav.eval.methods.default_checkpoint`);
     None for the other methods."""
-    if config.checkpoint is not None or config.method not in LEARNED:
-        return config.checkpoint
-    return default_checkpoint(config.method, dataset_world(dataset_dir, split))
+    return world_checkpoint(config.method, config.checkpoint, dataset_dir, split)
+
+
+def world_checkpoint(
+    method: str, checkpoint: Path | None, dataset_dir: Path, split: str
+) -> Path | None:
+    """``checkpoint`` if given, else for a learned ``method`` the committed checkpoint of the
+    split's world (what ``fsenav eval`` and ``fsenav demo`` run); None for the others."""
+    if checkpoint is not None or method not in LEARNED:
+        return checkpoint
+    return default_checkpoint(method, dataset_world(dataset_dir, split))
 
 
 def episode_seed(run_seed: int, episode_id: str) -> int:
@@ -150,13 +159,9 @@ _WORKER: dict[str, Any] = {}
 
 def _init_worker(config: EvalConfig, dataset_dir: str, split: str) -> None:
     torch.set_num_threads(1)
-    env_cfg = EnvConfig(
-        width_px=config.width_px,
-        height_px=config.height_px,
-        semantic_sensor=needs_semantic_sensor(config.seg),
-    )
+    env_cfg = EnvConfig(camera=config.camera, semantic_sensor=needs_semantic_sensor(config.seg))
     _WORKER["env"] = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
-    agent_cfg = AgentConfig(width_px=config.width_px, height_px=config.height_px)
+    agent_cfg = AgentConfig(camera=config.camera)
     _WORKER["agent"] = make_agent(config.method, config.seg, agent_cfg, config.checkpoint)
     _WORKER["config"] = config
 
