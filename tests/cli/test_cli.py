@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
 import pytest
 
-from fsenav.cli import main
+from fsenav.bench.sim_bench import SimBenchConfig
+from fsenav.cli import build_parser, main
+from fsenav.core.observations import CameraConfig
+from fsenav.demo.agent_demo import AgentDemoConfig
+from fsenav.eval.methods import LEARNED, default_checkpoint
+from fsenav.eval.runner import EvalConfig
+from fsenav.rl.train import TrainConfig
 
 DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
 
@@ -26,9 +33,9 @@ def test_dataset_generate_writes_a_split(
             "generate",
             "--split",
             "tune",
-            "--scenes",
+            "--houses",
             "1",
-            "--episodes-per-scene",
+            "--episodes-per-house",
             "3",
             "--out",
             str(tmp_path),
@@ -44,7 +51,7 @@ def test_dataset_generate_writes_a_split(
 def test_dataset_scenes_exports_glb(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`dataset scenes` writes a .glb and its semantic JSON, which `view --scene` reads."""
     assert (
-        main(["dataset", "scenes", "--split", "tune", "--scenes", "1", "--out", str(tmp_path)]) == 0
+        main(["dataset", "scenes", "--split", "tune", "--houses", "1", "--out", str(tmp_path)]) == 0
     )
     glb = next(tmp_path.glob("*.glb"))
     assert glb.with_suffix(".semantic.json").exists()
@@ -53,11 +60,11 @@ def test_dataset_scenes_exports_glb(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 
 def test_view_of_an_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`view --dataset` draws the episode's map and sensor frames."""
+    """`view --dataset-dir` draws the episode's map and sensor frames."""
     code = main(
         [
             "view",
-            "--dataset",
+            "--dataset-dir",
             str(DATASET),
             "--split",
             "val",
@@ -84,14 +91,14 @@ def test_world_names_of_the_parsers_are_the_generator_worlds() -> None:
 def test_view_of_a_zoned_house_and_an_unknown_world(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """`view --scene-seed --world zoned` draws that world's house; an unknown world is a
+    """`view --house-seed --world zoned` draws that world's house; an unknown world is a
     one-line error."""
     out = tmp_path / "z"
-    args = ["view", "--scene-seed", "3", "--world", "zoned", "--size", "64x48", "--out", str(out)]
+    args = ["view", "--house-seed", "3", "--world", "zoned", "--size", "64x48", "--out", str(out)]
     assert main(args) == 0
     assert (out / "house_map.png").stat().st_size > 10_000
     capsys.readouterr()
-    assert main(["view", "--scene-seed", "3", "--world", "moon", "--out", str(tmp_path)]) != 0
+    assert main(["view", "--house-seed", "3", "--world", "moon", "--out", str(tmp_path)]) != 0
     err = capsys.readouterr().err.strip()
     assert "unknown world 'moon'" in err and "\n" not in err
 
@@ -130,9 +137,9 @@ def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str
                 "generate",
                 "--split",
                 "bogus",
-                "--scenes",
+                "--houses",
                 "1",
-                "--episodes-per-scene",
+                "--episodes-per-house",
                 "1",
                 "--out",
                 "x",
@@ -148,7 +155,7 @@ def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str
                 "headroom",
                 "--method",
                 "semexp",
-                "--policy",
+                "--checkpoint",
                 str(DATASET.parents[1] / "src" / "fsenav" / "policy" / "weights" / "fse.pt"),
             ],
             "holds a 'fse' policy, expected semexp",
@@ -173,9 +180,9 @@ def test_eval_runs_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str
                 "generate",
                 "--split",
                 "tune",
-                "--scenes",
+                "--houses",
                 "1",
-                "--episodes-per-scene",
+                "--episodes-per-house",
                 "1",
                 "--world",
                 "moon",
@@ -230,6 +237,7 @@ def test_demo_records_an_agent_episode(tmp_path: Path, capsys: pytest.CaptureFix
     assert main(["demo", "--size", "160x120", "--out", str(tmp_path)]) == 0
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["config"]["method"] == "fse" and metrics["config"]["seg"] == "learned"
+    assert metrics["config"]["checkpoint"] == str(default_checkpoint("fse", "default"))
     assert metrics["steps"] >= 1 and 0.0 <= metrics["spl"] <= 1.0
     assert Path(metrics["video"]).stat().st_size > 1000
     assert (tmp_path / "house_map.png").exists()
@@ -289,6 +297,8 @@ def test_eval_video_writes_one_mp4_per_episode(
         ]
     )
     assert code == 0
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["seg"] == "learned"  # the default perception of every map-based method
     videos = list((tmp_path / "o" / "videos").glob("*.mp4"))
     assert [v.stem for v in videos] == [easiest.episode_id]
     assert (tmp_path / "o" / "videos" / f"{easiest.episode_id}_map.png").exists()
@@ -313,13 +323,13 @@ def test_headroom_prints_a_table_and_writes_json(
     """`headroom` with one house and one episode prints the chooser table and its run time,
     and writes both."""
     out = tmp_path / "headroom.json"
-    args = ["headroom", "--scenes", "1", "--episodes-per-scene", "1", "--choosers", "top1"]
-    assert main([*args, "--processes", "1", "--out", str(out)]) == 0
+    args = ["headroom", "--houses", "1", "--episodes-per-house", "1", "--choosers", "top1"]
+    assert main([*args, "--workers", "1", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "| top1 | 1 |" in printed and "min with 1 process(es)" in printed
+    assert "| top1 | 1 |" in printed and "min with 1 worker(s)" in printed
     doc = json.loads(out.read_text())
     assert doc["world"] == "default" and doc["results"][0]["episodes"] == 1
-    assert doc["processes"] == 1 and doc["seconds"] > 0
+    assert doc["workers"] == 1 and doc["seconds"] > 0
 
 
 def _children(pid: int) -> list[int]:
@@ -353,7 +363,7 @@ def test_sigterm_stops_the_command_and_its_workers() -> None:
     import time
 
     cmd = [sys.executable, "-c", "from fsenav.cli import run; run()", "headroom"]
-    cmd += ["--scenes", "3", "--episodes-per-scene", "3", "--choosers", "top1,random"]
+    cmd += ["--houses", "3", "--episodes-per-house", "3", "--choosers", "top1,random"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
@@ -373,3 +383,106 @@ def test_sigterm_stops_the_command_and_its_workers() -> None:
     while time.monotonic() < deadline and any(_alive(p) for p in workers):
         time.sleep(0.2)
     assert not any(_alive(p) for p in workers)
+
+
+def _one_line_usage_error(code: int, capsys: pytest.CaptureFixture[str]) -> str:
+    """The single stderr line of a usage error (exit code 2)."""
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    return err[0]
+
+
+def _help_of(flag: str, text: str) -> str:
+    """The help text printed after ``flag`` in a ``--help`` page (whitespace normalised)."""
+    words = " ".join(text.split())
+    return words.split(f" {flag} ", 1)[1].split(" --", 1)[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag", "default"),
+    [
+        (["train"], "--frames", TrainConfig().frames),
+        (["train"], "--workers", TrainConfig().workers),
+        (["eval"], "--workers", EvalConfig("fse", "val", Path("o")).workers),
+        (["eval"], "--seg", EvalConfig("fse", "val", Path("o")).seg),
+        (["demo"], "--episode", AgentDemoConfig().episode),
+        (["demo"], "--size", f"{CameraConfig().width_px}x{CameraConfig().height_px}"),
+        (["bench", "sim"], "--env-steps", SimBenchConfig().env_steps),
+        (["headroom"], "--workers", 2),
+    ],
+)
+def test_help_shows_the_default_of_the_config(
+    argv: list[str], flag: str, default: object, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--help` of a command prints, in a flag's help, the default its config holds."""
+    assert main([*argv, "--help"]) == 0
+    assert f"(default: {default})" in _help_of(flag, capsys.readouterr().out)
+
+
+def test_every_flag_of_every_command_has_help() -> None:
+    """No option or positional argument of any (sub)command is left without help text."""
+
+    def walk(parser: argparse.ArgumentParser, name: str) -> list[str]:
+        missing = []
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub_name, sub in action.choices.items():
+                    missing += walk(sub, f"{name} {sub_name}")
+            elif not action.help:
+                missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+        return missing
+
+    assert walk(build_parser(), "fsenav") == []
+
+
+def test_train_without_method_is_a_one_line_usage_error(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """`fsenav train` without --method stops in the parser: exit 2, one line naming it."""
+    line = _one_line_usage_error(main(["train", "--out", "x"]), capsys)
+    assert line.startswith("fsenav train: error:") and "required: --method" in line
+
+
+@pytest.mark.parametrize(
+    ("argv", "old"),
+    [
+        (["headroom", "--processes", "1"], "--processes"),
+        (["headroom", "--policy", "p.pt"], "--policy"),
+        (["headroom", "--scenes", "1"], "--scenes"),
+        (["decisions", "--shards", "s", "--policy", "p.pt"], "--policy"),
+        (["view", "--scene", "a.glb", "--dataset", "d", "--out", "o"], "--dataset"),
+        (["eval", "--method", "frontier", "--data", "d", "--out", "o"], "--data"),
+        (["train", "--method", "fse", "--out", "o", "--plot", "r"], "--plot"),
+        (["seg", "train", "--dataset-dir", "d", "--out", "o", "--data", "d"], "--data"),
+        (["demo", "--scene-seed", "3"], "--scene-seed"),
+    ],
+)
+def test_an_old_flag_name_is_rejected(
+    argv: list[str], old: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The names of the old vocabulary are refused (not even taken as abbreviations of the
+    new ones, as argparse would take --dataset for --dataset-dir)."""
+    line = _one_line_usage_error(main(argv), capsys)
+    assert f"unrecognized arguments: {old}" in line
+
+
+def test_demo_loads_the_checkpoint_it_is_given(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`demo --checkpoint FILE` runs the policy in FILE: a semexp checkpoint for --method fse
+    is refused in one line before the episode starts."""
+    code = main(["demo", "--checkpoint", str(LEARNED["semexp"]), "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "holds a 'semexp' policy, expected fse" in err[0]
+
+
+def test_map_based_methods_share_the_default_segmenter() -> None:
+    """With default flags every map-based method of `eval` and `demo` runs the learned
+    segmenter (as fse does), so two default runs differ only in the method; --seg gt picks
+    ground truth."""
+    parser = build_parser()
+    for method in ("frontier", "random-sample", "fse-no-policy", "fse"):
+        assert parser.parse_args(["eval", "--method", method, "--out", "o"]).seg == "learned"
+        assert parser.parse_args(["demo", "--method", method]).seg == "learned"
+    args = parser.parse_args(["eval", "--method", "frontier", "--seg", "gt", "--out", "o"])
+    assert args.seg == "gt"

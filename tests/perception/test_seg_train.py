@@ -161,7 +161,7 @@ def test_cli_train_then_eval_prints_json_last(
 ) -> None:
     """`fsenav seg train` with a tiny budget, then `seg eval --json`: JSON with the mIoUs last."""
     out = tmp_path / "run"
-    code = _cli(["seg", "train", "--data", str(synthetic_dataset), "--out", str(out),
+    code = _cli(["seg", "train", "--dataset-dir", str(synthetic_dataset), "--out", str(out),
                  "--preset", "debug", "--epochs", "1", "--batch-size", "6", "--threads", "1",
                  "--no-progress"])  # fmt: skip
     assert code == 0 and (out / "model.pt").is_file()

@@ -222,7 +222,7 @@ def test_decisions_command_scores_choosers_on_a_shard_range(
     net = PolicyNetConfig.preset("debug")
     policy = build_policy(io.observation_space(), io.action_space(), net)
     export_policy(policy, io, net, tmp_path / "p.pt")
-    args = ["decisions", "--shards", str(tmp_path), "--first-shard", "1", "--policy"]
+    args = ["decisions", "--shards", str(tmp_path), "--first-shard", "1", "--checkpoint"]
     assert main([*args, str(tmp_path / "p.pt"), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     second = np.arange(half, len(decisions))

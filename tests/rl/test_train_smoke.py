@@ -85,25 +85,25 @@ def test_exported_policy_drives_a_learned_selector(run_dir: Path) -> None:
 
 
 def test_cli_plot(run_dir: Path, tmp_path: Path) -> None:
-    """`fsenav train --plot DIR` rewrites DIR/curves.png; two runs go onto one sheet at
-    --plot-out; a folder that is no training run is a one-line error naming it."""
+    """`fsenav curves DIR` rewrites DIR/curves.png; two runs go onto one sheet at --out; a
+    folder that is no training run is a one-line error naming it."""
     import argparse
 
-    from fsenav.cli import train as cli_train
+    from fsenav.cli import curves as cli_curves
 
     parser = argparse.ArgumentParser()
-    cli_train.register(parser.add_subparsers())
+    cli_curves.register(parser.add_subparsers())
     (run_dir / "curves.png").unlink()
-    args = parser.parse_args(["train", "--plot", str(run_dir)])
+    args = parser.parse_args(["curves", str(run_dir)])
     assert args.func(args) == 0 and (run_dir / "curves.png").is_file()
     sheet = tmp_path / "both.png"
     two = [str(run_dir), str(run_dir)]
-    args = parser.parse_args(["train", "--plot", *two, "--plot-out", str(sheet)])
+    args = parser.parse_args(["curves", *two, "--out", str(sheet)])
     assert args.func(args) == 0
     with Image.open(sheet) as img:
         pixels = np.asarray(img.convert("RGB")).reshape(-1, 3)
     assert img.size[0] > 800 and len(np.unique(pixels, axis=0)) > 50
-    args = parser.parse_args(["train", "--plot", str(tmp_path)])
+    args = parser.parse_args(["curves", str(tmp_path)])
     with pytest.raises(FsenavError, match="not a training folder"):
         args.func(args)
 

@@ -2,7 +2,9 @@
 
 Each subcommand lives in its own module with a ``register(subparsers)`` function that adds
 its parser and sets ``func`` (taking the parsed namespace, returning an exit code). The
-explicit table :data:`SUBCOMMANDS` is the only registry.
+list in :func:`_subcommands` is the only registry. Every parser is a
+:class:`fsenav.cli.common.Parser`: ``--help`` shows each default (taken from the library's
+configs) and a usage error is one line with exit code 2.
 """
 
 from __future__ import annotations
@@ -14,15 +16,17 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from fsenav.cli.common import Parser, SubParsers
 from fsenav.core.errors import FsenavError
 
-Register = Callable[["argparse._SubParsersAction[argparse.ArgumentParser]"], None]
+Register = Callable[[SubParsers], None]
 
 
 def _subcommands() -> list[Register]:
-    # Imported here so `fsenav --help` stays fast and one broken module names itself.
+    # Imported here so that one broken module names itself.
     from fsenav.cli import (
         bench,
+        curves,
         dataset,
         decisions,
         demo,
@@ -40,6 +44,7 @@ def _subcommands() -> list[Register]:
         view.register,
         evaluate.register,
         train.register,
+        curves.register,
         headroom.register,
         decisions.register,
         report.register,
@@ -49,7 +54,7 @@ def _subcommands() -> list[Register]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="fsenav",
         description="Frontier Semantic Exploration for visual target navigation.",
     )
@@ -62,7 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fsenav`` console script."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as done:  # --help (0) or a usage error (2), already printed
+        return done.code if isinstance(done.code, int) else 2
     previous = _interrupt_on_sigterm()
     try:
         code: int = args.func(args)

@@ -6,33 +6,72 @@ import argparse
 import json
 from typing import Any
 
-from fsenav.cli.common import SubParsers, positive_int, resolution
+from fsenav.bench.agent_bench import AgentBenchConfig
+from fsenav.bench.policy_bench import benchmark_policy
+from fsenav.bench.sim_bench import SimBenchConfig
+from fsenav.cli.common import (
+    SubParsers,
+    add_field,
+    config_default,
+    param_default,
+    positive_int,
+    resolution,
+    size_text,
+)
 from fsenav.core.errors import FsenavError
+from fsenav.perception.segmenter import benchmark_segmenter
+from fsenav.rl.global_env import GlobalEnvConfig
+
+NET_PRESETS = ("cpu", "paper")
 
 
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser("bench", help="measure speed (medians) on this machine")
     targets = parser.add_subparsers(dest="bench_target", required=True, metavar="TARGET")
     sim = targets.add_parser("sim", help="house generation, rendering, env.step")
-    sim.add_argument("--houses", type=positive_int, default=5, help="houses for scene_gen_s")
-    sim.add_argument("--frames", type=positive_int, default=200, help="frames per resolution")
-    sim.add_argument("--env-steps", type=positive_int, default=300, help="env.step calls")
+    add_field(sim, "--houses", SimBenchConfig, "houses", type=positive_int)
+    add_field(sim, "--frames", SimBenchConfig, "frames", type=positive_int)
+    add_field(sim, "--env-steps", SimBenchConfig, "env_steps", type=positive_int)
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.set_defaults(func=_bench_sim)
     agent = targets.add_parser("agent", help="mapper, frontiers, planner, whole act() calls")
-    agent.add_argument("--episodes", type=positive_int, default=4, help="val episodes timed")
+    add_field(agent, "--episodes", AgentBenchConfig, "episodes", type=positive_int)
     agent.add_argument("--json", action="store_true", help="print one JSON object")
     agent.set_defaults(func=_bench_agent)
     seg = targets.add_parser("seg", help="learned segmenter inference per frame")
-    seg.add_argument("--preset", default="cpu", choices=("cpu", "paper"), help="network preset")
-    seg.add_argument("--size", type=resolution, default=(160, 120), help="frame WIDTHxHEIGHT")
-    seg.add_argument("--threads", type=positive_int, default=2, help="torch CPU threads")
+    seg.add_argument(
+        "--preset",
+        default=param_default(benchmark_segmenter, "preset"),
+        choices=NET_PRESETS,
+        help="network preset",
+    )
+    width, height = (param_default(benchmark_segmenter, k) for k in ("width_px", "height_px"))
+    seg.add_argument(
+        "--size", type=resolution, default=size_text(width, height), help="frame WIDTHxHEIGHT"
+    )
+    seg.add_argument(
+        "--threads",
+        type=positive_int,
+        default=param_default(benchmark_segmenter, "num_threads"),
+        help="torch CPU threads",
+    )
     seg.add_argument("--json", action="store_true", help="print one JSON object")
     seg.set_defaults(func=_bench_seg)
     policy = targets.add_parser("policy", help="global policy inference per decision")
-    policy.add_argument("--preset", default="cpu", choices=("cpu", "paper"), help="network preset")
-    policy.add_argument("--method", default="fse", help="fse, semexp or fse-no-frontier-map")
-    policy.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads")
+    policy.add_argument(
+        "--preset", default=NET_PRESETS[0], choices=NET_PRESETS, help="env and network preset"
+    )
+    policy.add_argument(
+        "--method",
+        default=config_default(GlobalEnvConfig, "method"),
+        help="fse, semexp or fse-no-frontier-map",
+    )
+    policy.add_argument(
+        "--threads",
+        type=positive_int,
+        default=param_default(benchmark_policy, "threads"),
+        help="torch CPU threads",
+    )
     policy.add_argument(
         "--candidate-context", action="store_true", help="with the candidate-context head (fse)"
     )
@@ -51,7 +90,7 @@ def _print(result: dict[str, Any], as_json: bool) -> None:
 
 
 def _bench_sim(args: argparse.Namespace) -> int:
-    from fsenav.bench.sim_bench import SimBenchConfig, run_sim_benchmark
+    from fsenav.bench.sim_bench import run_sim_benchmark
 
     config = SimBenchConfig(houses=args.houses, frames=args.frames, env_steps=args.env_steps)
     _print(run_sim_benchmark(config), args.json)
@@ -59,15 +98,13 @@ def _bench_sim(args: argparse.Namespace) -> int:
 
 
 def _bench_agent(args: argparse.Namespace) -> int:
-    from fsenav.bench.agent_bench import AgentBenchConfig, run_agent_benchmark
+    from fsenav.bench.agent_bench import run_agent_benchmark
 
     _print(run_agent_benchmark(AgentBenchConfig(episodes=args.episodes)), args.json)
     return 0
 
 
 def _bench_seg(args: argparse.Namespace) -> int:
-    from fsenav.perception.segmenter import benchmark_segmenter
-
     width, height = args.size
     result = benchmark_segmenter(args.preset, width, height, num_threads=args.threads)
     _print(dict(result), args.json)
@@ -75,13 +112,10 @@ def _bench_seg(args: argparse.Namespace) -> int:
 
 
 def _bench_policy(args: argparse.Namespace) -> int:
-    from fsenav.bench.policy_bench import benchmark_policy
     from fsenav.policy.networks import PolicyNetConfig
-    from fsenav.policy.policy_io import PolicyIOConfig
-    from fsenav.rl.global_env import GlobalEnvConfig
 
     env = GlobalEnvConfig.preset(args.preset, args.method)
-    io = PolicyIOConfig(method=env.method, pool=env.pool, semexp_grid=env.semexp_grid)
+    io = env.io
     net = PolicyNetConfig.preset(args.preset)
     if args.candidate_context:
         if env.method != "fse":

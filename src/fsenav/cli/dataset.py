@@ -21,9 +21,9 @@ def register(sub: SubParsers) -> None:
         help="write an ObjectNav-v1 split: DIR/<split>/<split>.json.gz + content/ + scenes.json",
     )
     gen.add_argument("--split", required=True, help="train, val, ... (fixes the house seed range)")
-    gen.add_argument("--scenes", type=positive_int, required=True, help="houses in the split")
+    gen.add_argument("--houses", type=positive_int, required=True, help="houses in the split")
     gen.add_argument(
-        "--episodes-per-scene", type=positive_int, required=True, help="episodes per house"
+        "--episodes-per-house", type=positive_int, required=True, help="episodes per house"
     )
     gen.add_argument("--seed", type=int, default=0, help="block of house seeds within the split")
     gen.add_argument("--out", type=Path, required=True, help="dataset folder DIR")
@@ -37,7 +37,7 @@ def register(sub: SubParsers) -> None:
 
     scenes = verbs.add_parser("scenes", help="export generated houses as .glb + semantic JSON")
     scenes.add_argument("--split", default="train", help="split whose house seeds to use")
-    scenes.add_argument("--scenes", type=positive_int, default=1, help="number of houses")
+    scenes.add_argument("--houses", type=positive_int, default=1, help="number of houses")
     scenes.add_argument("--seed", type=int, default=0, help="block of house seeds within the split")
     scenes.add_argument("--out", type=Path, required=True, help="output folder")
     scenes.set_defaults(func=_scenes)
@@ -48,9 +48,9 @@ def _generate(args: argparse.Namespace) -> int:
     from fsenav.sim.episodes import scene_seeds
     from fsenav.sim.houses import world_config
 
-    scene_seeds(args.split, args.scenes, args.seed)  # bad split or seed: fail before any output
+    scene_seeds(args.split, args.houses, args.seed)  # bad split or seed: fail before any output
     world_config(args.world)  # likewise an unknown world
-    bar = tqdm(total=args.scenes, desc=f"split {args.split}", unit="house")
+    bar = tqdm(total=args.houses, desc=f"split {args.split}", unit="house")
 
     def progress(done: int, total: int, scene_id: str) -> None:
         bar.set_postfix_str(scene_id)
@@ -59,8 +59,8 @@ def _generate(args: argparse.Namespace) -> int:
     try:
         summary = generate_split(
             args.split,
-            args.scenes,
-            args.episodes_per_scene,
+            args.houses,
+            args.episodes_per_house,
             args.seed,
             args.out,
             save_glb=args.save_glb,
@@ -87,7 +87,7 @@ def _scenes(args: argparse.Namespace) -> int:
     from fsenav.sim.gltf_io import save_scene
     from fsenav.sim.houses import generate_house
 
-    seeds = scene_seeds(args.split, args.scenes, args.seed)
+    seeds = scene_seeds(args.split, args.houses, args.seed)
     for house_seed in tqdm(seeds, desc="houses", unit="house"):
         scene_id = scene_id_for_seed(house_seed)
         save_scene(generate_house(house_seed, scene_id=scene_id), args.out / f"{scene_id}.glb")

@@ -12,8 +12,9 @@ import argparse
 import json
 from pathlib import Path
 
-from fsenav.cli.common import SubParsers
+from fsenav.cli.common import SubParsers, param_default
 from fsenav.core.errors import FsenavError
+from fsenav.rl.imitation import load_shards
 
 
 def register(sub: SubParsers) -> None:
@@ -24,9 +25,16 @@ def register(sub: SubParsers) -> None:
         "candidate's goal distance) on the shards FIRST..LAST of OUT/imitation.",
     )
     parser.add_argument("--shards", type=Path, required=True, help="a run's imitation folder")
-    parser.add_argument("--first-shard", type=int, default=0, help="first shard (by order)")
+    parser.add_argument(
+        "--first-shard",
+        type=int,
+        default=param_default(load_shards, "first"),
+        help="first shard (by order)",
+    )
     parser.add_argument("--last-shard", type=int, help="last shard, inclusive (default: all)")
-    parser.add_argument("--policy", type=Path, nargs="*", default=[], help="exported policies")
+    parser.add_argument(
+        "--checkpoint", type=Path, nargs="*", default=[], help="exported policies to score"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_score)
 
@@ -38,7 +46,6 @@ def _score(args: argparse.Namespace) -> int:
     from fsenav.policy.policy_io import METHODS, PolicyIOConfig
     from fsenav.rl.imitation import (
         finite_mean,
-        load_shards,
         policy_choices,
         random_choice_regret,
         score_choices,
@@ -54,7 +61,7 @@ def _score(args: argparse.Namespace) -> int:
         rows["top1"] = score_choices(data, index, top1_choices(data.mask))
     chance = float(np.mean(1.0 / data.mask.sum(1)))  # the label is always valid
     rows["random"] = (chance, finite_mean(random_choice_regret(data.distances, data.mask)))
-    for path in args.policy:
+    for path in args.checkpoint:
         loaded = load_policy(path, METHODS)
         if loaded.io.num_actions != data.mask.shape[1]:
             raise FsenavError(

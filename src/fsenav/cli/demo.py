@@ -11,54 +11,60 @@ import argparse
 import json
 from pathlib import Path
 
-from fsenav.cli.common import SubParsers, positive_int, resolution
+from fsenav.cli.common import SubParsers, add_field, camera_size_text, positive_int, resolution
+from fsenav.cli.evaluate import add_seg_argument
+from fsenav.core.observations import CameraConfig
+from fsenav.demo.agent_demo import AgentDemoConfig
+from fsenav.demo.house_tour import TourConfig
+from fsenav.eval.methods import METHODS
 
 
 def register(sub: SubParsers) -> None:
-    from fsenav.eval.methods import METHODS
-
     parser = sub.add_parser(
         "demo", help="run the agent on a val episode; write video, maps, metrics"
     )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
-    parser.add_argument("--method", default="fse", help=f"one of: {', '.join(METHODS)}")
+    add_field(parser, "--method", AgentDemoConfig, "method", help=f"one of: {', '.join(METHODS)}")
+    add_seg_argument(parser, AgentDemoConfig)
+    add_field(
+        parser, "--split", AgentDemoConfig, "split",
+        help="split name of --dataset-dir, or a dataset folder",
+    )  # fmt: skip
+    add_field(parser, "--dataset-dir", AgentDemoConfig, "dataset_dir", type=Path)
+    add_field(parser, "--episode", AgentDemoConfig, "episode", type=int)
+    add_field(parser, "--checkpoint", AgentDemoConfig, "checkpoint", type=Path)
+    add_field(parser, "--seed", AgentDemoConfig, "seed", type=int)
     parser.add_argument(
-        "--seg",
-        help="segmenter: gt, learned, FILE.pt, module:fn (default: learned for learned policies)",
+        "--size",
+        type=resolution,
+        default=camera_size_text(CameraConfig()),
+        help="frame WIDTHxHEIGHT of the camera (the agent's, or the tour's)",
     )
-    parser.add_argument(
-        "--split", default="val", help="split of the committed dataset, or a folder"
-    )
-    parser.add_argument("--episode", type=int, default=45, help="episode index within the split")
-    parser.add_argument("--size", type=resolution, default=(640, 480), help="frame WIDTHxHEIGHT")
     parser.add_argument("--tour", action="store_true", help="an oracle tour of a house instead")
-    parser.add_argument("--house-seed", type=int, default=1_000_000, help="house of the tour")
-    parser.add_argument(
-        "--max-steps", type=positive_int, default=400, help="step budget of the tour"
-    )
+    add_field(parser, "--house-seed", TourConfig, "house_seed", type=int)
+    add_field(parser, "--max-steps", TourConfig, "max_steps", type=positive_int)
     parser.set_defaults(func=_demo)
 
 
 def _demo(args: argparse.Namespace) -> int:
-    width, height = args.size
+    camera = CameraConfig().with_size(*args.size)
     if args.tour:
-        from fsenav.demo.house_tour import TourConfig, record_tour
+        from fsenav.demo.house_tour import record_tour
 
-        tour = TourConfig(
-            house_seed=args.house_seed, width_px=width, height_px=height, max_steps=args.max_steps
-        )
+        tour = TourConfig(house_seed=args.house_seed, camera=camera, max_steps=args.max_steps)
         print(json.dumps(record_tour(args.out, tour)))
         return 0
-    from fsenav.demo.agent_demo import AgentDemoConfig, run_agent_demo
-    from fsenav.eval.methods import default_segmenter
+    from fsenav.demo.agent_demo import run_agent_demo
 
     config = AgentDemoConfig(
         method=args.method,
-        seg=args.seg if args.seg is not None else default_segmenter(args.method),
+        seg=args.seg,
         split=args.split,
+        dataset_dir=args.dataset_dir,
+        checkpoint=args.checkpoint,
         episode=args.episode,
-        width_px=width,
-        height_px=height,
+        seed=args.seed,
+        camera=camera,
     )
     print(json.dumps(run_agent_demo(args.out, config)))
     return 0

@@ -6,12 +6,12 @@ import argparse
 import json
 from pathlib import Path
 
-from fsenav.cli.common import SubParsers, positive_int
+from fsenav.cli.common import SubParsers, add_field, positive_int
+from fsenav.eval.methods import METHODS
+from fsenav.eval.runner import EvalConfig
 
 
 def register(sub: SubParsers) -> None:
-    from fsenav.eval.methods import METHODS
-
     parser = sub.add_parser(
         "eval",
         help="evaluate a method: OUT/episodes.jsonl, OUT/summary.json, OUT/results.md",
@@ -19,32 +19,31 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--method", required=True, help=f"one of: {', '.join(METHODS)}")
     parser.add_argument(
-        "--split", default="val", help="split name of the committed dataset, or a dataset folder"
+        "--split", default="val", help="split name of --dataset-dir, or a dataset folder"
     )
-    parser.add_argument(
-        "--dataset-dir", type=Path, default=Path("data/objectnav"), help="for bare split names"
-    )
-    parser.add_argument("--episodes", type=positive_int, help="only the first N episodes")
-    parser.add_argument("--workers", type=positive_int, default=2, help="parallel processes")
-    parser.add_argument(
-        "--seg",
-        help="segmenter: gt, learned, FILE.pt, module:fn (default: learned for learned policies)",
-    )
-    parser.add_argument("--video", action="store_true", help="an MP4 per episode in OUT/videos")
-    parser.add_argument("--seed", type=int, default=0, help="run seed")
-    parser.add_argument(
-        "--checkpoint",
-        type=Path,
-        help="policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one "
-        "of the dataset's world)",
-    )
+    add_field(parser, "--dataset-dir", EvalConfig, "dataset_dir", type=Path)
+    add_field(parser, "--episodes", EvalConfig, "episodes", type=positive_int)
+    add_field(parser, "--workers", EvalConfig, "workers", type=positive_int)
+    add_seg_argument(parser, EvalConfig)
+    add_field(parser, "--video", EvalConfig, "video", action="store_true")
+    add_field(parser, "--seed", EvalConfig, "seed", type=int)
+    add_field(parser, "--checkpoint", EvalConfig, "checkpoint", type=Path)
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.set_defaults(func=_eval)
 
 
+def add_seg_argument(parser: argparse.ArgumentParser, config: type) -> None:
+    """``--seg SPEC``: the segmenter of every map-based method (``config.seg``'s default)."""
+    add_field(
+        parser, "--seg", config, "seg",
+        help="segmenter of every map-based method: learned (the committed RGB-D network), "
+        "gt (ground truth), FILE.pt or module:fn",
+    )  # fmt: skip
+
+
 def _eval(args: argparse.Namespace) -> int:
-    from fsenav.eval.methods import LEARNED, default_segmenter, learned_selector
-    from fsenav.eval.runner import EvalConfig, resolve_checkpoint, resolve_split, run_evaluation
+    from fsenav.eval.methods import LEARNED, learned_selector
+    from fsenav.eval.runner import resolve_checkpoint, resolve_split, run_evaluation
 
     config = EvalConfig(
         method=args.method,
@@ -53,7 +52,7 @@ def _eval(args: argparse.Namespace) -> int:
         dataset_dir=args.dataset_dir,
         episodes=args.episodes,
         workers=args.workers,
-        seg=args.seg if args.seg is not None else default_segmenter(args.method),
+        seg=args.seg,
         video=args.video,
         seed=args.seed,
         checkpoint=args.checkpoint,

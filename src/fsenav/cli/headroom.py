@@ -9,7 +9,16 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from fsenav.cli.common import SubParsers, add_world_argument, positive_int
+from fsenav.cli.common import (
+    SubParsers,
+    add_field,
+    add_world_argument,
+    config_default,
+    param_default,
+    positive_int,
+)
+from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig
+from fsenav.rl.headroom import HeadroomConfig, run_headroom
 
 
 def register(sub: SubParsers) -> None:
@@ -24,27 +33,30 @@ def register(sub: SubParsers) -> None:
         ),
     )
     parser.add_argument("--split", default="tune", help="house seed range (never val/test)")
-    parser.add_argument("--scenes", type=positive_int, default=20, help="houses generated")
+    parser.add_argument("--houses", type=positive_int, default=20, help="houses generated")
     parser.add_argument(
-        "--episodes-per-scene", type=positive_int, default=6, help="episodes per house"
+        "--episodes-per-house", type=positive_int, default=6, help="episodes per house"
     )
-    add_world_argument(parser)
-    parser.add_argument(
-        "--method",
-        choices=("fse", "semexp"),
-        default="fse",
+    add_world_argument(parser, default=config_default(EpisodeSourceConfig, "world"))
+    add_field(
+        parser, "--method", GlobalEnvConfig, "method", choices=("fse", "semexp"),
         help="action space: fse's top-4 frontiers, or semexp's goal grid (no top1 there)",
-    )
+    )  # fmt: skip
     parser.add_argument(
         "--choosers",
         help="comma-separated: top1,random,oracle (default: all three; random,oracle for "
-        "semexp; policy: added by --policy)",
+        "semexp; policy: added by --checkpoint)",
     )
     parser.add_argument(
-        "--policy", type=Path, metavar="PT", help="exported policy for the 'policy' chooser"
+        "--checkpoint", type=Path, metavar="PT", help="exported policy for the 'policy' chooser"
     )
-    parser.add_argument("--processes", type=positive_int, default=2, help="choosers in parallel")
-    parser.add_argument("--seed", type=int, default=0, help="seed of resets and random choices")
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=param_default(run_headroom, "processes"),
+        help="choosers played in parallel processes",
+    )
+    add_field(parser, "--seed", HeadroomConfig, "seed", type=int)
     parser.add_argument("--out", type=Path, help="also write the results here as JSON")
     parser.set_defaults(func=_headroom)
 
@@ -54,16 +66,12 @@ def _headroom(args: argparse.Namespace) -> int:
     from fsenav.io.atomic import write_json_atomic
     from fsenav.rl.global_env import (
         FORBIDDEN_SPLITS,
-        EpisodeSourceConfig,
-        GlobalEnvConfig,
         TrainSplitError,
     )
     from fsenav.rl.headroom import (
         CHOOSERS,
-        HeadroomConfig,
         format_table,
         headroom_env,
-        run_headroom,
     )
     from fsenav.sim.houses import world_config
 
@@ -75,20 +83,20 @@ def _headroom(args: argparse.Namespace) -> int:
         raise FsenavError(f"unknown chooser(s) {unknown}; known: {', '.join(CHOOSERS)}")
     if semexp and "top1" in choosers:
         raise FsenavError("--method semexp has no top1 chooser (its goal grid is not ranked)")
-    if "policy" in choosers and args.policy is None:
-        raise FsenavError("the 'policy' chooser needs --policy PATH (an exported policy.pt)")
-    if args.policy is not None:
+    if "policy" in choosers and args.checkpoint is None:
+        raise FsenavError("the 'policy' chooser needs --checkpoint PATH (an exported policy.pt)")
+    if args.checkpoint is not None:
         from fsenav.policy.checkpoint import load_policy
 
         methods = ("semexp",) if semexp else ("fse", "fse-no-frontier-map")
-        load_policy(args.policy, methods)  # fail early, one line
+        load_policy(args.checkpoint, methods)  # fail early, one line
         if "policy" not in choosers:
             choosers = (*choosers, "policy")
     world_config(args.world)  # an unknown world fails before any house is built
     source = EpisodeSourceConfig(
         split=args.split,
-        num_scenes=args.scenes,
-        episodes_per_scene=args.episodes_per_scene,
+        num_scenes=args.houses,
+        episodes_per_scene=args.episodes_per_house,
         world=args.world,
     )
     if args.split in FORBIDDEN_SPLITS:
@@ -97,22 +105,22 @@ def _headroom(args: argparse.Namespace) -> int:
         env=headroom_env(source, GlobalEnvConfig.preset("cpu", args.method)),
         choosers=choosers,
         seed=args.seed,
-        policy_checkpoint=str(args.policy) if args.policy is not None else None,
+        policy_checkpoint=str(args.checkpoint) if args.checkpoint is not None else None,
     )
     started = time.perf_counter()
-    results = run_headroom(config, processes=args.processes)
+    results = run_headroom(config, processes=args.workers)
     seconds = time.perf_counter() - started
     print(format_table(results))
-    print(f"{seconds / 60:.1f} min with {args.processes} process(es)")
+    print(f"{seconds / 60:.1f} min with {args.workers} worker(s)")
     if args.out is not None:
         doc = {
             "split": args.split,
             "world": args.world,
             "method": args.method,
-            "scenes": args.scenes,
-            "episodes_per_scene": args.episodes_per_scene,
+            "houses": args.houses,
+            "episodes_per_house": args.episodes_per_house,
             "seed": args.seed,
-            "processes": args.processes,
+            "workers": args.workers,
             "seconds": seconds,
             "results": [asdict(r) for r in results],
         }

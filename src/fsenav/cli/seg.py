@@ -3,8 +3,8 @@
 Examples::
 
     fsenav seg dataset --split train --houses 40 --frames-per-house 150 --out data/seg/train
-    fsenav seg train --data data/seg/train --out runs/seg --preset cpu --minutes 90
-    fsenav seg train --data data/seg/train --out runs/seg --resume
+    fsenav seg train --dataset-dir data/seg/train --out runs/seg --preset cpu --minutes 90
+    fsenav seg train --dataset-dir data/seg/train --out runs/seg --resume
     fsenav seg eval --split val --checkpoint runs/seg/model.pt --json
     fsenav seg eval --split data/seg/val --checkpoint runs/seg/model.pt --json
 """
@@ -15,20 +15,31 @@ import argparse
 import json
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from fsenav.cli.common import resolution
+from fsenav.cli.common import (
+    RawDescriptionHelpFormatter,
+    SubParsers,
+    add_field,
+    config_default,
+    config_doc,
+    param_default,
+    resolution,
+    size_text,
+)
 from fsenav.core.errors import FsenavError
+from fsenav.perception.seg_dataset import SegDatasetConfig
+from fsenav.perception.seg_train import SegTrainConfig
+from fsenav.perception.segmenter import load_segmenter
 
-if TYPE_CHECKING:
-    from fsenav.perception.seg_dataset import SegDatasetConfig
+TRAIN_PRESETS = ("cpu", "paper", "debug")
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(subparsers: SubParsers) -> None:
     """Add ``seg`` with its ``dataset``, ``train`` and ``eval`` subcommands."""
     parser = subparsers.add_parser(
         "seg", help="semantic segmentation: data, training, evaluation", description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=RawDescriptionHelpFormatter,
     )  # fmt: skip
     sub = parser.add_subparsers(dest="seg_command", required=True, metavar="SUBCOMMAND")
     _add_dataset(sub)
@@ -37,37 +48,58 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _add_render_args(p: argparse.ArgumentParser, houses: int, frames: int) -> None:
+    """The frames to render (:class:`~fsenav.perception.seg_dataset.SegDatasetConfig`)."""
     p.add_argument("--houses", type=int, default=houses, help="houses of the split to render")
     p.add_argument("--frames-per-house", type=int, default=frames, help="frames per house")
+    width, height = (config_default(SegDatasetConfig, k) for k in ("width_px", "height_px"))
     p.add_argument(
-        "--size", type=resolution, default=(160, 120), help="frame size WxH (default 160x120)"
+        "--size", type=resolution, default=size_text(width, height), help="frame size WxH"
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the camera poses")
+    add_field(p, "--seed", SegDatasetConfig, "seed", type=int, help="seed of the camera poses")
 
 
 def _add_dataset(sub: Any) -> None:
     p = sub.add_parser("dataset", help="render labelled frames of a split's houses to .npz shards")
-    p.add_argument("--split", default="train", help="house split (default train)")
+    add_field(p, "--split", SegDatasetConfig, "split", help="house split")
     p.add_argument("--out", required=True, type=Path, help="dataset folder (resumable)")
-    _add_render_args(p, houses=20, frames=100)
+    _add_render_args(
+        p,
+        houses=config_default(SegDatasetConfig, "num_houses"),
+        frames=config_default(SegDatasetConfig, "frames_per_house"),
+    )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=run_dataset)
 
 
+def _preset_help(name: str, about: str | None = None) -> str:
+    """Help of a training option that overrides the preset: its value in each preset."""
+    values = ", ".join(
+        f"{preset} {getattr(SegTrainConfig.preset_config(preset), name)}"
+        for preset in TRAIN_PRESETS
+    )
+    return f"{about or config_doc(SegTrainConfig, name)} (default: the preset's: {values})"
+
+
 def _add_train(sub: Any) -> None:
     p = sub.add_parser("train", help="train the RGB-D segmenter on a dataset folder")
-    p.add_argument("--data", required=True, type=Path, help="dataset folder (fsenav seg dataset)")
+    p.add_argument(
+        "--dataset-dir", required=True, type=Path, help="dataset folder (fsenav seg dataset)"
+    )
     p.add_argument("--out", required=True, type=Path, help="run folder: model.pt, logs, state")
-    p.add_argument("--preset", default="cpu", choices=("cpu", "paper", "debug"),
-                   help="training preset (network and defaults)")  # fmt: skip
-    p.add_argument("--epochs", type=int, help="passes over the data")
-    p.add_argument("--minutes", type=float, help="wall-clock budget of this call (0: none)")
-    p.add_argument("--batch-size", type=int, help="frames per step")
-    p.add_argument("--lr", type=float, help="AdamW peak learning rate")
-    p.add_argument("--checkpoint-every", type=int, help="steps between checkpoints")
-    p.add_argument("--device", help="torch device (cpu, cuda:0, ...)")
-    p.add_argument("--threads", type=int, help="torch CPU threads")
-    p.add_argument("--seed", type=int, help="seed of initialisation and shuffling")
+    add_field(p, "--preset", SegTrainConfig, "preset", choices=TRAIN_PRESETS,
+              help="training preset (network and defaults)")  # fmt: skip
+    p.add_argument("--epochs", type=int, help=_preset_help("epochs"))
+    p.add_argument(
+        "--minutes",
+        type=float,
+        help=_preset_help("max_minutes", "wall-clock budget of this call (0: none)"),
+    )
+    p.add_argument("--batch-size", type=int, help=_preset_help("batch_size"))
+    p.add_argument("--lr", type=float, help=_preset_help("learning_rate"))
+    p.add_argument("--checkpoint-every", type=int, help=_preset_help("checkpoint_every_steps"))
+    p.add_argument("--device", help=_preset_help("device"))
+    p.add_argument("--threads", type=int, help=_preset_help("num_threads"))
+    p.add_argument("--seed", type=int, help=_preset_help("seed"))
     p.add_argument("--no-augment", action="store_true", help="train without augmentation")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -80,11 +112,16 @@ def _add_eval(sub: Any) -> None:
                    help="split name (its houses rendered on the fly; a name wins over a "
                         "folder of that name) or a dataset folder")  # fmt: skip
     p.add_argument("--checkpoint", default=None,
-                   help="checkpoint .pt, or a segmenter spec (gt, module:callable); "
-                        "default: the committed checkpoint")  # fmt: skip
+                   help="checkpoint .pt, or a segmenter spec (gt, module:callable) "
+                        "(default: the committed checkpoint)")  # fmt: skip
     _add_render_args(p, houses=10, frames=50)
-    p.add_argument("--threshold", type=float, default=0.5, help="confidence threshold")
-    p.add_argument("--device", default="cpu", help="torch device")
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=param_default(load_segmenter, "confidence_threshold"),
+        help="confidence threshold",
+    )
+    p.add_argument("--device", default=param_default(load_segmenter, "device"), help="torch device")
     p.add_argument("--json", action="store_true", help="print the result as JSON (last line)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=run_eval)
@@ -92,8 +129,6 @@ def _add_eval(sub: Any) -> None:
 
 def _dataset_config(args: argparse.Namespace) -> SegDatasetConfig:
     """The frames ``seg dataset`` and ``seg eval`` render, from their shared options."""
-    from fsenav.perception.seg_dataset import SegDatasetConfig
-
     w, h = args.size
     return SegDatasetConfig(
         split=args.split,
@@ -117,7 +152,6 @@ def run_dataset(args: argparse.Namespace) -> int:
 
 def _train_config(args: argparse.Namespace) -> Any:
     from fsenav.perception.seg_dataset import AugmentConfig
-    from fsenav.perception.seg_train import SegTrainConfig
 
     config = SegTrainConfig.preset_config(args.preset)
     overrides = {
@@ -141,7 +175,7 @@ def run_train(args: argparse.Namespace) -> int:
     from fsenav.perception.seg_train import train
 
     summary = train(
-        args.data, args.out, _train_config(args), resume=args.resume,
+        args.dataset_dir, args.out, _train_config(args), resume=args.resume,
         progress=not args.no_progress,
     )  # fmt: skip
     print(
@@ -171,7 +205,7 @@ def _eval_frames(args: argparse.Namespace) -> Any:
 def run_eval(args: argparse.Namespace) -> int:
     """``fsenav seg eval``; with ``--json`` the last line is the JSON result."""
     from fsenav.perception.seg_train import evaluate
-    from fsenav.perception.segmenter import DEFAULT_CHECKPOINT, load_segmenter
+    from fsenav.perception.segmenter import DEFAULT_CHECKPOINT
 
     spec = args.checkpoint or str(DEFAULT_CHECKPOINT)
     segmenter = load_segmenter(spec, confidence_threshold=args.threshold, device=args.device)

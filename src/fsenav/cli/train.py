@@ -1,4 +1,4 @@
-"""``fsenav train``: train a global policy with MaskablePPO, or plot a run's learning curves."""
+"""``fsenav train``: train a global policy with MaskablePPO."""
 
 from __future__ import annotations
 
@@ -7,90 +7,85 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-from fsenav.cli.common import SubParsers, add_world_argument, positive_int
+from fsenav.cli.common import (
+    SubParsers,
+    add_field,
+    add_world_argument,
+    config_default,
+    positive_int,
+)
 from fsenav.core.errors import FsenavError
+from fsenav.policy.policy_io import METHODS
+from fsenav.rl.global_env import EnvPreset, EpisodeSourceConfig, GlobalEnvConfig
+from fsenav.rl.imitation import ImitationConfig
+from fsenav.rl.train import TrainConfig
+
+PRESETS: tuple[EnvPreset, ...] = ("paper", "cpu", "debug")
 
 
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser(
         "train",
-        help="train fse / semexp / fse-no-frontier-map (MaskablePPO), or --plot a run",
+        help="train fse / semexp / fse-no-frontier-map (MaskablePPO)",
         description=(
             "Writes OUT/checkpoints (resumable), OUT/logs (TensorBoard), OUT/policy.pt (fp16 "
             "export) and OUT/curves.png. Frames are low-level simulator steps."
         ),
     )
-    parser.add_argument("--method", choices=("fse", "semexp", "fse-no-frontier-map"))
-    parser.add_argument("--frames", type=positive_int, default=100_000, help="frame budget")
-    parser.add_argument("--workers", type=positive_int, default=2, help="env subprocesses")
-    parser.add_argument("--out", type=Path, help="output folder")
-    parser.add_argument("--preset", choices=("paper", "cpu", "debug"), default="cpu")
+    parser.add_argument(
+        "--method", required=True, choices=METHODS, help="the learned global policy to train"
+    )
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    add_field(parser, "--preset", TrainConfig, "preset", choices=PRESETS)
+    add_field(parser, "--frames", TrainConfig, "frames", type=positive_int)
+    add_field(parser, "--workers", TrainConfig, "workers", type=positive_int)
     parser.add_argument("--resume", action="store_true", help="continue OUT's latest checkpoint")
-    parser.add_argument("--seed", type=int, default=0, help="run seed")
+    add_field(parser, "--seed", TrainConfig, "seed", type=int)
+    add_field(parser, "--checkpoint-every", TrainConfig, "checkpoint_every", type=positive_int)
+    add_field(
+        parser, "--dataset-dir", EpisodeSourceConfig, "dataset_dir", type=Path,
+        help="dataset folder holding the training split (default: houses generated in memory)",
+    )  # fmt: skip
+    add_field(parser, "--split", EpisodeSourceConfig, "split")
+    houses = {name: GlobalEnvConfig.preset(name).episodes.num_scenes for name in PRESETS}
     parser.add_argument(
-        "--checkpoint-every", type=positive_int, default=10, help="updates between checkpoints"
+        "--houses",
+        type=positive_int,
+        help="houses generated when there is no --dataset-dir (default: the preset's: "
+        + ", ".join(f"{n} {name}" for name, n in houses.items())
+        + ")",
     )
-    parser.add_argument("--dataset", type=Path, help="dataset folder with the training split")
-    parser.add_argument("--split", default="train", help="training split (never val/test)")
-    parser.add_argument(
-        "--scenes", type=positive_int, default=40, help="houses generated when no --dataset"
-    )
-    add_world_argument(parser, "house generator when no --dataset")
-    parser.add_argument(
-        "--imitation",
-        type=int,
-        default=0,
-        metavar="N",
+    world = config_default(EpisodeSourceConfig, "world")
+    add_world_argument(parser, "house generator when there is no --dataset-dir", world)
+    add_field(
+        parser, "--imitation", ImitationConfig, "decisions", type=int, metavar="N",
         help="fresh runs: first clone N oracle frontier decisions, then PPO (0: pure PPO)",
-    )
-    parser.add_argument(
-        "--imitation-temperature",
-        type=float,
-        default=0.0,
+    )  # fmt: skip
+    add_field(
+        parser, "--imitation-temperature", ImitationConfig, "label_temperature_m", type=float,
         metavar="M",
         help="clone soft targets softmax(-(d - d_min) / M) over the candidates' goal distances "
         "in metres instead of the oracle's single choice (0: single choice)",
-    )
-    parser.add_argument(
-        "--imitation-holdout",
+    )  # fmt: skip
+    add_field(
+        parser, "--imitation-holdout", ImitationConfig, "holdout_split",
         choices=("random", "tail"),
-        default="random",
         help="decisions kept out of the cloning to report on: a random 10%%, or the last 10%% "
         "collected (whole episodes the fit never saw)",
-    )
+    )  # fmt: skip
     parser.add_argument(
         "--candidate-context",
         action="store_true",
         help="fse only: score each frontier from the map around it (a head beside the paper's "
         "network, fsenav.policy.candidate_context)",
     )
-    parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
+    add_field(parser, "--device", TrainConfig, "device")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument(
-        "--plot",
-        type=Path,
-        nargs="+",
-        metavar="DIR",
-        help="only plot: DIR/curves.png, or several runs on shared axes into --plot-out",
-    )
-    parser.add_argument("--plot-out", type=Path, metavar="PNG", help="where --plot writes")
     parser.set_defaults(func=_train)
 
 
 def _train(args: argparse.Namespace) -> int:
-    if args.plot is not None:
-        from fsenav.rl.curves import plot_learning_curves
-
-        for run_dir in args.plot:
-            if not (run_dir / "monitor").is_dir():
-                raise FsenavError(f"{run_dir}: not a training folder (no monitor/ inside)")
-        print(plot_learning_curves(args.plot, args.plot_out))
-        return 0
-    if args.method is None or args.out is None:
-        raise FsenavError("fsenav train needs --method and --out (or --plot DIR)")
-    from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig
-    from fsenav.rl.imitation import ImitationConfig
-    from fsenav.rl.train import TrainConfig, train
+    from fsenav.rl.train import train
 
     if args.imitation < 0:
         raise FsenavError(f"--imitation must be >= 0, got {args.imitation}")
@@ -100,12 +95,11 @@ def _train(args: argparse.Namespace) -> int:
         )
 
     default = GlobalEnvConfig.preset(args.preset, args.method).episodes
-    episodes = EpisodeSourceConfig(
-        dataset_dir=str(args.dataset) if args.dataset is not None else None,
+    episodes = replace(
+        default,
+        dataset_dir=str(args.dataset_dir) if args.dataset_dir is not None else None,
         split=args.split,
-        num_scenes=args.scenes if args.preset != "debug" else default.num_scenes,
-        episodes_per_scene=default.episodes_per_scene,
-        seed=default.seed,
+        num_scenes=args.houses if args.houses is not None else default.num_scenes,
         world=args.world,
     )
     config = TrainConfig.from_preset(

@@ -11,8 +11,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from fsenav.cli.common import SubParsers, add_world_argument, resolution
+from fsenav.cli.common import (
+    SubParsers,
+    add_world_argument,
+    camera_size_text,
+    config_default,
+    resolution,
+)
 from fsenav.core.errors import FsenavError
+from fsenav.sim.renderer import RendererConfig
 
 if TYPE_CHECKING:
     from fsenav.sim.episodes import ObjectNavEpisode
@@ -25,18 +32,23 @@ def register(sub: SubParsers) -> None:
         "view",
         help="write a top-down house map and RGB / depth / semantic frames as PNG",
         description=(
-            "Pick a house by generator seed (--scene-seed), a .glb file (--scene), or an "
-            "episode of a dataset (--dataset DIR --split NAME [--episode K])."
+            "Pick a house by generator seed (--house-seed), a .glb file (--scene), or an "
+            "episode of a dataset (--dataset-dir DIR --split NAME [--episode K])."
         ),
     )
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--scene-seed", type=int, help="generate the house of this seed")
+    src.add_argument("--house-seed", type=int, help="generate the house of this seed")
     src.add_argument("--scene", type=Path, help="a .glb scene (with its .semantic.json)")
-    src.add_argument("--dataset", type=Path, help="dataset folder written by `dataset generate`")
-    add_world_argument(parser, "house generator of --scene-seed")
-    parser.add_argument("--split", default="val", help="split of --dataset")
+    src.add_argument(
+        "--dataset-dir", type=Path, help="dataset folder written by `fsenav dataset generate`"
+    )
+    add_world_argument(parser, "house generator of --house-seed")
+    parser.add_argument("--split", default="val", help="split of --dataset-dir")
     parser.add_argument("--episode", type=int, default=0, help="episode index within the split")
-    parser.add_argument("--size", type=resolution, default=(640, 480), help="frame WIDTHxHEIGHT")
+    camera = config_default(RendererConfig, "camera")
+    parser.add_argument(
+        "--size", type=resolution, default=camera_size_text(camera), help="frame WIDTHxHEIGHT"
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.set_defaults(func=_view)
 
@@ -49,18 +61,18 @@ def _view(args: argparse.Namespace) -> int:
 
     world = world_config(args.world)  # an unknown world fails before anything is built
     episode: ObjectNavEpisode | None = None
-    if args.dataset is not None:
-        episodes = load_split(args.dataset, args.split)
+    if args.dataset_dir is not None:
+        episodes = load_split(args.dataset_dir, args.split)
         if not 0 <= args.episode < len(episodes):
             raise FsenavError(
                 f"--episode {args.episode} is outside 0..{len(episodes) - 1} of split {args.split}"
             )
         episode = episodes[args.episode]
-        scene = DatasetSceneLoader(args.dataset, args.split)(episode.scene_id)
+        scene = DatasetSceneLoader(args.dataset_dir, args.split)(episode.scene_id)
     elif args.scene is not None:
         scene = load_scene(args.scene)
     else:
-        scene = generate_house(args.scene_seed, world)
+        scene = generate_house(args.house_seed, world)
     grid = NavGrid.from_scene(scene)
     written = [
         _write_map(scene, grid, episode, args.out),
@@ -107,13 +119,14 @@ def _frame_poses(
 def _write_frames(
     scene: Scene, grid: NavGrid, episode: ObjectNavEpisode | None, args: argparse.Namespace
 ) -> Path:
-    from fsenav.sim.renderer import Renderer, RendererConfig
+    from fsenav.sim.renderer import Renderer
     from fsenav.viz.frames import save_png, sensor_panel
 
     width, height = args.size
     table = scene.instance_to_category_ids()
     rows = []
-    with Renderer(RendererConfig(width_px=width, height_px=height)) as renderer:
+    camera = config_default(RendererConfig, "camera").with_size(width, height)
+    with Renderer(RendererConfig(camera)) as renderer:
         renderer.load_scene(scene)
         for position, heading in _frame_poses(scene, grid, episode):
             frame = renderer.render(position, heading)

@@ -7,7 +7,7 @@ choosers and reports SR / SPL / frames of each:
 
 * ``top1``: always the best cost-utility frontier (FSE without the policy);
 * ``random``: a uniformly random valid frontier (what an untrained policy does, roughly);
-* ``policy``: a trained policy's choice (``--policy PATH``), to see where it lies between;
+* ``policy``: a trained policy's choice (``--checkpoint PATH``), to see where it lies between;
 * ``oracle``: the valid frontier with the shortest *true* geodesic distance to the goal. It
   reads the simulator's goal distance field, which no policy sees, so a learned chooser can
   approach it but not beat it by more than chance: ``oracle - top1`` bounds what the learned

@@ -474,7 +474,7 @@ def scene_seeds(split: str, num_scenes: int, seed: int = 0) -> list[int]:
         known = ", ".join(SPLIT_SEED_BASES)
         raise UnknownSplitError(f"unknown split {split!r}; known: {known}")
     if not 0 <= num_scenes <= SEED_BLOCK:
-        raise FsenavError(f"--scenes must lie in 0..{SEED_BLOCK}, got {num_scenes}")
+        raise FsenavError(f"--houses must lie in 0..{SEED_BLOCK}, got {num_scenes}")
     if not 0 <= seed < SPLIT_SEED_RANGE // SEED_BLOCK:
         raise FsenavError(f"--seed must lie in 0..{SPLIT_SEED_RANGE // SEED_BLOCK - 1}, got {seed}")
     first = SPLIT_SEED_BASES[split] + seed * SEED_BLOCK
