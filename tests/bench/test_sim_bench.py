@@ -9,6 +9,7 @@ import pytest
 
 from fsenav.bench.render_bench import benchmark_render, synthetic_benchmark_scene
 from fsenav.bench.sim_bench import benchmark_env_steps
+from fsenav.core.observations import CameraConfig
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episode_generation import generate_scene_episodes
 from fsenav.sim.renderer import RendererConfig
@@ -26,7 +27,9 @@ EPISODES, _ = generate_scene_episodes(SCENE, 2, np.random.default_rng(0))
 
 @pytest.fixture(scope="module")
 def env() -> Iterator[ObjectNavEnv]:
-    e = ObjectNavEnv(EPISODES, lambda _: SCENE, EnvConfig(width_px=64, height_px=48))
+    e = ObjectNavEnv(
+        EPISODES, lambda _: SCENE, EnvConfig(camera=CameraConfig(width_px=64, height_px=48))
+    )
     yield e
     e.close()
 
@@ -40,7 +43,9 @@ def test_benchmark_reports_steps_per_second(env: ObjectNavEnv) -> None:
 def test_benchmark_reports_fps() -> None:
     """benchmark_render returns a positive median frame rate for the given size."""
     scene = synthetic_benchmark_scene(rooms_per_side=1)
-    result = benchmark_render(scene, RendererConfig(width_px=64, height_px=48), frames=5)
+    result = benchmark_render(
+        scene, RendererConfig(CameraConfig(width_px=64, height_px=48)), frames=5
+    )
     assert result["frames"] == 5 and result["width_px"] == 64
     assert float(result["fps_median"]) > 0.0
     assert result["triangles"] == scene.mesh.num_triangles

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from fsenav.bench.render_bench import benchmark_render, synthetic_benchmark_scene
+from fsenav.core.observations import CameraConfig
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episode_generation import generate_split
 from fsenav.sim.episodes import DatasetSceneLoader, load_split, scene_seeds
@@ -79,10 +80,10 @@ def benchmark_env_steps(env: ObjectNavEnv, num_steps: int = 200, seed: int = 0) 
     elapsed = 0.0
     for seconds in _random_step_times_s(env, num_steps, seed):
         elapsed += seconds
-    cfg = env.config
+    cam = env.config.camera
     rate = num_steps / elapsed if elapsed > 0 else math.inf
     return {
-        f"env_steps_per_s_{cfg.width_px}x{cfg.height_px}": rate,
+        f"env_steps_per_s_{cam.width_px}x{cam.height_px}": rate,
         "env_step_ms": 1000.0 * elapsed / max(num_steps, 1),
         "steps": num_steps,
     }
@@ -107,7 +108,8 @@ def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, An
     scene = generate_house(seeds[0])
     result["triangles"] = scene.mesh.num_triangles
     for width, height in ((640, 480), (160, 120)):
-        r = benchmark_render(scene, RendererConfig(width_px=width, height_px=height), config.frames)
+        camera = CameraConfig(width_px=width, height_px=height)
+        r = benchmark_render(scene, RendererConfig(camera), config.frames)
         result[f"render_fps_{width}x{height}"] = r["fps_median"]
         result[f"render_ms_{width}x{height}"] = r["ms_per_frame_median"]
         result["gl_renderer"] = r["gl_renderer"]
@@ -115,9 +117,8 @@ def run_sim_benchmark(config: SimBenchConfig = SimBenchConfig()) -> dict[str, An
     stress = synthetic_benchmark_scene()
     result["stress_triangles"] = stress.mesh.num_triangles
     for width, height in ((640, 480), (160, 120)):
-        r = benchmark_render(
-            stress, RendererConfig(width_px=width, height_px=height), config.frames
-        )
+        camera = CameraConfig(width_px=width, height_px=height)
+        r = benchmark_render(stress, RendererConfig(camera), config.frames)
         result[f"stress_render_fps_{width}x{height}"] = r["fps_median"]
     result.update(_env_step_rate(config))
     return result
