@@ -1,7 +1,7 @@
 """Agent speed: mapper, frontier extraction + scoring, planner, and whole ``act()`` calls.
 
 Component figures come from each component's own benchmark (medians over synthetic inputs at
-the sizes the issue fixes: 160x120 processed frames, a 480x480 local map, 16 categories).
+the agent's processing sizes: 160x120 processed frames, a 480x480 local map, 16 categories).
 ``agent_steps_per_s`` times complete :meth:`NavAgent.act` calls with ground-truth
 semantics on committed val episodes at Habitat's 640x480, rendering excluded.
 """

@@ -1,4 +1,4 @@
-"""Habitat's ObjectNav task conventions, each defined once (REFERENCE section 3).
+"""Habitat's ObjectNav task conventions, each defined once (habitat-lab's defaults).
 
 Every component's config takes its default from here, so the simulator, the agent, the
 mapper and the planner cannot drift apart on what the agent and its camera are.

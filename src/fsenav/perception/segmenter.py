@@ -27,7 +27,7 @@ Implementations, chosen by :func:`load_segmenter` from one spec string:
   Its output is checked on every call (shape (C, H, W), float32, finite, in [0, 1]); a wrong
   output raises :class:`SegmenterOutputError` naming the spec.
 
-Inputs the learned segmenter reads (Habitat conventions, REFERENCE section 3): ``rgb`` uint8
+Inputs the learned segmenter reads (Habitat conventions): ``rgb`` uint8
 (H, W, 3); ``depth`` float32 (H, W, 1), by default normalised to [0, 1] over
 ``[min_depth_m, max_depth_m]`` and de-normalised as ``min + d * (max - min)`` (not SemExp's
 ``min + d * max``), or metres with ``DepthFormat(normalized=False)``.
@@ -268,7 +268,7 @@ class DepthFormat:
     """Habitat's ``MAX_DEPTH``: the distance a normalised 1 stands for."""
 
     def to_metres(self, depth: NDArray[np.floating]) -> NDArray[np.float32]:
-        """Depth in metres, ``min + d * (max - min)`` for normalised input (REFERENCE sec. 5)."""
+        """Depth in metres, ``min + d * (max - min)`` for normalised input."""
         d = depth.astype(np.float32, copy=False)
         if not self.normalized:
             return d

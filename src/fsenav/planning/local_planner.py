@@ -61,7 +61,7 @@ def length_to_cells(length_m: float, cell_m: float) -> int:
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Settings of :class:`LocalPlanner`; defaults follow REFERENCE.md section 4 (5 cm cells)."""
+    """Settings of :class:`LocalPlanner`; defaults follow the FSE authors' code (5 cm cells)."""
 
     agent_radius_m: float = AGENT_RADIUS_M
     """Agent radius; obstacles are dilated by a disk of floor(radius / cell) cells (3 at 5 cm)."""

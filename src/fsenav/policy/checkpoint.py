@@ -31,7 +31,7 @@ from fsenav.policy.policy_io import PolicyIOConfig
 FORMAT = "fsenav-global-policy"
 VERSION = 1
 DEFAULT_MAX_MB = 20.0
-"""Largest export accepted for committing (issue 4)."""
+"""Largest export accepted for committing."""
 
 
 class PolicyCheckpointError(FsenavError):

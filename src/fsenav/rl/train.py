@@ -1,4 +1,4 @@
-"""Training the global policy with sb3-contrib's MaskablePPO (paper III.D; issue 4).
+"""Training the global policy with sb3-contrib's MaskablePPO (paper III.D).
 
 Stages, top to bottom: config (:class:`TrainConfig`, presets) -> seeding and output folders ->
 vectorised envs (``SubprocVecEnv`` of :class:`~fsenav.rl.global_env.GlobalPolicyEnv`, one per

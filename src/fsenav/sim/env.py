@@ -1,4 +1,4 @@
-"""The ObjectNav task as a gymnasium environment, in Habitat's conventions (issue 2, item 7).
+"""The ObjectNav task as a gymnasium environment, in Habitat's conventions.
 
 :class:`ObjectNavEnv` renders the embedded simulator's scenes, moves the agent with Habitat's
 discrete actions and reports Habitat's observation dict and metrics; see its docstring.

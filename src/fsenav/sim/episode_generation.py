@@ -1,4 +1,4 @@
-"""ObjectNav episode generation (issue 2, item 6): view points, starts, whole splits.
+"""ObjectNav episode generation: view points, starts, whole splits.
 
 Generation (:func:`generate_split`), per scene: a :class:`~fsenav.sim.navigability.NavGrid`;
 for each goal object its view points (navigable positions on a 0.1 m lattice within 1.0 m of

@@ -1,4 +1,4 @@
-"""Agent motion with Habitat's discrete actions and cylinder collisions (issue 2, item 4).
+"""Agent motion with Habitat's discrete actions and cylinder collisions.
 
 The agent is a vertical cylinder (radius :attr:`~fsenav.sim.navigability.NavGridConfig.
 agent_radius_m`) standing on the floor. ``MOVE_FORWARD`` advances it along its heading in

@@ -1,4 +1,4 @@
-"""Top-down navigability of a scene and geodesic distances on it (issue 2, item 5).
+"""Top-down navigability of a scene and geodesic distances on it.
 
 A :class:`NavGrid` rasterises a :class:`~fsenav.sim.scene.Scene`'s triangle mesh onto a
 square grid in the world's ground plane (``x`` right, ``z`` backwards, metres; the floor at
