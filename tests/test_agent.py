@@ -227,3 +227,27 @@ def test_a_requested_goal_comes_from_the_selector_unless_the_target_is_seen(
         if terminated or truncated:
             break
     assert refused >= 1
+
+
+def test_goal_category_seen_turns_true_with_the_first_object_goal_and_stays(
+    env: ObjectNavEnv,
+) -> None:
+    """On the easy episode the flag is False until the first decision that heads for the
+    object, True from then on (even when a later step's map would not show it), and False
+    again after reset; reading it changes nothing (a property of the episode state)."""
+    agent = _frontier_agent()
+    obs, _ = env.reset(options={"episode_index": EASY})
+    agent.reset(seed=0)
+    assert agent.goal_category_seen is False
+    first_object_step = None
+    while True:
+        obs, _, terminated, truncated, _ = env.step(agent.act(obs))
+        goal = agent.snapshot.goal
+        if first_object_step is None and goal is not None and goal.kind == "object":
+            first_object_step = agent.state.step
+        assert agent.goal_category_seen is (first_object_step is not None)
+        if terminated or truncated:
+            break
+    assert first_object_step is not None and terminated
+    agent.reset(seed=0)
+    assert agent.goal_category_seen is False

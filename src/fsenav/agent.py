@@ -174,6 +174,9 @@ class EpisodeState:
         map_version: observations fused so far (what the cached context belongs to).
         context: the cached context of the selectors.
         context_version: the ``map_version`` of ``context`` (-1 = none).
+        goal_category_seen: the target category was on the map at some decision of this
+            episode (what makes the agent head for it; read by the evaluation's outcome
+            taxonomy through :attr:`NavAgent.goal_category_seen`).
     """
 
     rng: np.random.Generator
@@ -193,6 +196,7 @@ class EpisodeState:
     map_version: int = 0
     context: GlobalStepContext | None = None
     context_version: int = -1
+    goal_category_seen: bool = False
 
     @classmethod
     def fresh(cls, seed: int, global_size_cells: int, top_k: int) -> EpisodeState:
@@ -377,6 +381,16 @@ class NavAgent:
             trajectory_xy=np.asarray(state.trajectory_xy, np.float64).reshape(-1, 2),
         )
 
+    @property
+    def goal_category_seen(self) -> bool:
+        """Whether the target category was on the map at some decision of this episode.
+
+        "On the map" is the test that makes the agent head for the object (a connected
+        component of at least ``target_min_cells`` cells in the local window), so with a
+        learned segmenter it may be a false detection. A read-only query: it changes nothing.
+        """
+        return self.state.goal_category_seen
+
     # ------------------------------------------------------------------ internals
 
     def _downsample(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -466,6 +480,7 @@ class NavAgent:
         target = self._object_goal(cat_id)
         if target is not None:
             state.goal = target
+            state.goal_category_seen = True
         elif self._needs_new_goal():
             state.goal = self._select()
             state.goal_age = 0
