@@ -1,4 +1,5 @@
-"""``fsenav report``: one Markdown table from several ``fsenav eval`` runs, beside the paper."""
+"""``fsenav report``: one Markdown table from several ``fsenav eval`` runs, beside the paper,
+and their episodes' outcome classes (:mod:`fsenav.eval.outcomes`)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ def register(sub: SubParsers) -> None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from fsenav.eval.report import comparison_table
+    from fsenav.eval.report import comparison_table, outcome_table
+    from fsenav.eval.runner import read_run_outcomes
     from fsenav.io.atomic import write_text_atomic
 
     summaries = []
@@ -35,6 +37,7 @@ def _report(args: argparse.Namespace) -> int:
         except json.JSONDecodeError as exc:
             raise FsenavError(f"{path}: malformed summary ({exc.msg})") from None
     table = comparison_table(summaries)
+    table += "\n" + outcome_table({str(r): read_run_outcomes(r) for r in args.runs}, "run")
     if args.out is not None:
         write_text_atomic(args.out, table)
     print(table, end="")

@@ -12,6 +12,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from fsenav.eval.outcomes import Outcome
+
 Z_95 = 1.959963984540054
 """Two-sided 95% quantile of the standard normal distribution."""
 
@@ -140,6 +142,29 @@ def markdown_table(
             _cell(s, "distance_to_goal", 2),
         ]
         cells += [f"{s.get(col, math.nan):.3f}" for col in extra_columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def outcome_table(rows: Mapping[str, Mapping[str, int]], first_column: str = "method") -> str:
+    """A Markdown table of episode outcomes, one row per entry, one column per class.
+
+    Args:
+        rows: name -> episodes per class (:func:`fsenav.eval.outcomes.outcome_counts`).
+        first_column: the header of the names' column.
+
+    Returns:
+        Columns: the name, the episodes, then each class of
+        :class:`fsenav.eval.outcomes.Outcome` in precedence order as ``count (percent)``.
+    """
+    header = [first_column, "episodes", *(o.value for o in Outcome)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for name, counts in rows.items():
+        total = sum(counts.values())
+        cells = [name, str(total)]
+        for outcome in Outcome:
+            n = counts.get(outcome.value, 0)
+            cells.append(f"{n} ({100.0 * n / total:.1f}%)" if total else "0")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

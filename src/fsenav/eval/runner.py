@@ -18,14 +18,14 @@ import os
 import time
 import zlib
 from collections.abc import Iterator, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import torch
 from tqdm import tqdm
 
-from fsenav.agent import AgentConfig
+from fsenav.agent import AgentConfig, NavAgent
 from fsenav.core.errors import FsenavError
 from fsenav.eval.methods import (
     LEARNED,
@@ -35,7 +35,15 @@ from fsenav.eval.methods import (
     make_agent,
     needs_semantic_sensor,
 )
-from fsenav.eval.report import markdown_table, summarize, summarize_by
+from fsenav.eval.outcomes import (
+    EpisodeFacts,
+    OutcomeConfig,
+    outcome_counts,
+    outcome_summary,
+    record_fields,
+    steps_without_progress,
+)
+from fsenav.eval.report import markdown_table, outcome_table, summarize, summarize_by
 from fsenav.io.atomic import write_json_atomic, write_text_atomic
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episodes import EpisodeFileError, load_split, read_manifest, split_dir
@@ -78,6 +86,8 @@ class EvalConfig:
     checkpoint: Path | None = None
     """Policy checkpoint of a learned method (None: the committed one of the dataset's world,
     :func:`resolve_checkpoint`; the summary records the one used)."""
+    outcomes: OutcomeConfig = field(default_factory=OutcomeConfig)
+    """Thresholds of each episode's failure class (:mod:`fsenav.eval.outcomes`)."""
 
 
 def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
@@ -143,6 +153,15 @@ def read_done(path: Path) -> list[dict[str, Any]]:
     return records
 
 
+def read_run_outcomes(run_dir: Path) -> dict[str, int]:
+    """Episodes per outcome class of an ``fsenav eval`` folder's ``episodes.jsonl``.
+
+    Records written before the taxonomy existed are classified from the fields they have
+    (:func:`fsenav.eval.outcomes.record_outcome`); a folder without the file counts nothing.
+    """
+    return outcome_counts(read_done(run_dir / EPISODES_FILE))
+
+
 # ----------------------------------------------------------------------------- workers
 
 _WORKER: dict[str, Any] = {}
@@ -168,18 +187,31 @@ def _run_one(index: int) -> dict[str, Any]:
     agent.reset(seed=episode_seed(config.seed, episode.episode_id))
     # Agents without a map (random walk) have nothing to draw beside the camera.
     recorder = _recorder(config, episode.episode_id) if hasattr(agent, "mapper") else None
+    positions = [env.agent_state.position.tolist()]  # world (x, y, z), the start first
     start = time.perf_counter()
     while True:
         action = agent.act(obs)
         if recorder is not None:  # the frame the agent acted on, with the map it built from it
             recorder.add(obs["rgb"], agent, episode.object_category, info)
         obs, _, terminated, truncated, info = env.step(action)
+        positions.append(env.agent_state.position.tolist())
         if terminated or truncated:
             break
     if recorder is not None:  # a last frame showing the outcome
         recorder.add(obs["rgb"], agent, episode.object_category, info)
         recorder.close(info)
-    return _record(episode, info, terminated, time.perf_counter() - start, env.config)
+    record = _record(episode, info, terminated, time.perf_counter() - start, env.config)
+    facts = EpisodeFacts(
+        called_stop=bool(terminated),
+        success=bool(info["success"]),
+        distance_to_goal_m=float(info["distance_to_goal"]),
+        steps=int(info["steps"]),
+        max_steps=env.config.max_steps,
+        # An agent without a map (random walk): "seen on the map" does not apply.
+        goal_seen_on_map=agent.goal_category_seen if isinstance(agent, NavAgent) else None,
+        steps_without_progress=steps_without_progress(positions, config.outcomes.stuck_radius_m),
+    )
+    return record | record_fields(facts, config.outcomes)
 
 
 def _recorder(config: EvalConfig, episode_id: str) -> Any:
@@ -302,6 +334,7 @@ def write_summary(
     summary["seg"] = config.seg if config.method != "random-walk" else "-"  # it sees no pixels
     summary["per_category"] = summarize_by(records, "object_category")
     summary.update(failure_counts(records))
+    summary["outcomes"] = outcome_summary(records)
     summary["seconds_this_run"] = round(seconds, 1)
     summary["config"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()}
     write_json_atomic(config.out_dir / SUMMARY_FILE, summary)
@@ -310,12 +343,14 @@ def write_summary(
     )
     table = markdown_table({config.method: summary}, extra_columns=("success_no_stop",))
     per_cat = markdown_table(summary["per_category"], first_column="category")
+    outcomes = outcome_table({config.method: outcome_counts(records)})
     note = (
         "\nSR, SPL, SoftSPL and DTG follow Habitat (success = STOP within 0.1 m of a goal view "
         "point), with 95% intervals (Wilson for SR, normal for the rest). `success_no_stop` is "
         "the reference code's looser count (within 0.1 m at the end, STOP not required).\n"
     )
     write_text_atomic(
-        config.out_dir / TABLE_FILE, title + table + "\n## Per category\n\n" + per_cat + note
+        config.out_dir / TABLE_FILE,
+        title + table + "\n## Per category\n\n" + per_cat + "\n## Outcomes\n\n" + outcomes + note,
     )
     return summary
