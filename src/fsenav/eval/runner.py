@@ -3,7 +3,9 @@
 Results land in ``OUT/episodes.jsonl``, one JSON object per finished episode, appended and
 flushed by the parent process only (workers return records, never write), so an interrupted
 run keeps every finished episode and a rerun skips them. ``OUT/summary.json`` and
-``OUT/results.md`` are rewritten (atomically) at the end from the whole JSONL file.
+``OUT/results.md`` are rewritten (atomically) at the end from the whole JSONL file. Each record
+also carries the episode's failure class and the facts behind it (``outcome``,
+``outcome_facts``; :mod:`fsenav.eval.outcomes`), which the summary counts.
 
 Each worker process owns one environment and one agent; episodes are handed out grouped by
 scene so a worker reuses its scene caches. Every episode gets its own agent seed derived from
@@ -347,7 +349,9 @@ def write_summary(
     note = (
         "\nSR, SPL, SoftSPL and DTG follow Habitat (success = STOP within 0.1 m of a goal view "
         "point), with 95% intervals (Wilson for SR, normal for the rest). `success_no_stop` is "
-        "the reference code's looser count (within 0.1 m at the end, STOP not required).\n"
+        "the reference code's looser count (within 0.1 m at the end, STOP not required). "
+        "Outcomes: one class per episode, the first that holds in column order "
+        "(`fsenav.eval.outcomes`).\n"
     )
     write_text_atomic(
         config.out_dir / TABLE_FILE,
