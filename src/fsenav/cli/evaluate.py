@@ -39,6 +39,14 @@ def register(sub: SubParsers) -> None:
         "of the dataset's world)",
     )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        metavar="ADDRESS",
+        help="episodes as Ray tasks on the cluster at ADDRESS (HOST:PORT); alone: a local Ray "
+        "of --workers CPUs",
+    )
     parser.set_defaults(func=_eval)
 
 
@@ -63,7 +71,12 @@ def _eval(args: argparse.Namespace) -> int:
         checkpoint = resolve_checkpoint(config, dataset_dir, split)
         learned_selector(args.method, checkpoint)
         print(f"{args.method}: policy {checkpoint}", flush=True)
-    summary = run_evaluation(config)
+    if args.ray is not None:
+        from fsenav.eval.ray_runner import run_evaluation_on_ray
+
+        summary = run_evaluation_on_ray(config, args.ray)
+    else:
+        summary = run_evaluation(config)
     keys = ("method", "episodes", "success", "spl", "soft_spl", "distance_to_goal")
     print(json.dumps({k: summary[k] for k in keys}))
     return 0

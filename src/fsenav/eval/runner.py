@@ -8,6 +8,10 @@ run keeps every finished episode and a rerun skips them. ``OUT/summary.json`` an
 Each worker process owns one environment and one agent; episodes are handed out grouped by
 scene so a worker reuses its scene caches. Every episode gets its own agent seed derived from
 the run seed and the episode id, so results do not depend on which worker ran what.
+
+Who runs the chunks is a parameter of :func:`run_evaluation` (:data:`ChunkResults`): this
+module's process pool by default, Ray tasks in :mod:`fsenav.eval.ray_runner`; both call
+:func:`_run_chunk` in a worker set up by :func:`_init_worker`, so the records are the same.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import multiprocessing as mp
 import os
 import time
 import zlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -150,6 +154,7 @@ _WORKER: dict[str, Any] = {}
 
 def _init_worker(config: EvalConfig, dataset_dir: str, split: str) -> None:
     torch.set_num_threads(1)
+    _WORKER["run"] = (config, dataset_dir, split)
     env_cfg = EnvConfig(
         width_px=config.width_px,
         height_px=config.height_px,
@@ -214,6 +219,22 @@ def _run_chunk(indices: Sequence[int]) -> list[dict[str, Any]]:
     return [_run_one(i) for i in indices]
 
 
+def run_chunk_in_worker(
+    config: EvalConfig, dataset_dir: str, split: str, indices: Sequence[int]
+) -> list[dict[str, Any]]:
+    """The records of episodes ``indices`` run by this process's env and agent.
+
+    What a task of a long-lived worker process calls (a Ray task): the env and agent are built
+    on the first call and kept for the next chunks of the same run, as a pool worker keeps
+    them; a chunk of another run (config, dataset or split) builds them anew.
+    """
+    if _WORKER.get("run") != (config, dataset_dir, split):
+        if "env" in _WORKER:
+            _WORKER["env"].close()
+        _init_worker(config, dataset_dir, split)
+    return _run_chunk(indices)
+
+
 # ----------------------------------------------------------------------------- parent
 
 
@@ -229,9 +250,15 @@ def _pending_chunks(episodes: Sequence[Any], done_ids: set[str]) -> list[list[in
     return chunks
 
 
-def _results(
+ChunkResults = Callable[[EvalConfig, Path, str, list[list[int]]], Iterator[list[dict[str, Any]]]]
+"""``(config, dataset folder, split, chunks of episode indices) -> each chunk's records``, in
+the order the chunks finish: who runs the episodes of :func:`run_evaluation`."""
+
+
+def pool_results(
     config: EvalConfig, dataset_dir: Path, split: str, chunks: list[list[int]]
 ) -> Iterator[list[dict[str, Any]]]:
+    """:data:`ChunkResults` of ``config.workers`` spawned processes (1: this process)."""
     init_args = (config, str(dataset_dir), split)
     if config.workers <= 1:
         _init_worker(*init_args)
@@ -244,8 +271,14 @@ def _results(
         yield from pool.imap_unordered(_run_chunk, chunks)
 
 
-def run_evaluation(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
-    """Evaluate ``config.method`` and write the JSONL, summary and table; returns the summary."""
+def run_evaluation(
+    config: EvalConfig, progress: bool = True, results: ChunkResults = pool_results
+) -> dict[str, Any]:
+    """Evaluate ``config.method`` and write the JSONL, summary and table; returns the summary.
+
+    ``results`` runs the pending chunks (:func:`pool_results`: local processes); whatever runs
+    them, this process alone appends their records to ``OUT/episodes.jsonl``.
+    """
     if config.method not in METHODS:
         raise UnknownMethodError(f"unknown method {config.method!r}; known: {', '.join(METHODS)}")
     dataset_dir, split = resolve_split(config.split, config.dataset_dir)
@@ -263,7 +296,7 @@ def run_evaluation(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
         total=len(episodes), initial=len(done), desc=config.method, unit="ep", disable=not progress
     )
     with open(jsonl, "a", encoding="utf-8") as out:
-        for records in _results(config, dataset_dir, split, chunks):
+        for records in results(config, dataset_dir, split, chunks):
             for rec in records:
                 out.write(json.dumps(rec) + "\n")
                 done.append(rec)
