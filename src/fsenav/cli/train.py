@@ -65,6 +65,14 @@ def register(sub: SubParsers) -> None:
         "network, fsenav.policy.candidate_context)",
     )
     parser.add_argument("--device", default="cpu", help="learner device: cpu, auto, cuda:0")
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        metavar="ADDRESS",
+        help="the --workers envs as Ray actors on the cluster at ADDRESS (HOST:PORT), the "
+        "learner here; alone: a local Ray",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
         "--plot",
@@ -128,6 +136,11 @@ def _train(args: argparse.Namespace) -> int:
     if args.candidate_context:
         net = config.net.with_candidate_context(config.env.input_cell_m)
         config = replace(config, net=net)
-    state = train(config, resume=args.resume)
+    if args.ray is not None:
+        from fsenav.rl.ray_vec_env import train_on_ray
+
+        state = train_on_ray(config, args.ray, resume=args.resume)
+    else:
+        state = train(config, resume=args.resume)
     print(json.dumps({"out": str(args.out), "frames": state.frames_done, "updates": state.updates}))
     return 0

@@ -40,7 +40,7 @@ import torch
 from sb3_contrib import MaskablePPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 from tqdm import tqdm
 
 from fsenav.core.errors import FsenavError
@@ -206,16 +206,23 @@ def _paths(out: Path) -> dict[str, Path]:
 # --------------------------------------------------------------------------- envs & model
 
 
-def make_vec_env(config: TrainConfig, seed: int) -> Any:
-    """``VecMonitor(SubprocVecEnv([GlobalPolicyEnv] * workers))``, seeded ``seed + k``."""
-    fns: list[Callable[[], gym.Env[Any, Any]]] = [
-        partial(make_global_env, config.env) for _ in range(config.workers)
-    ]
-    venv = (
-        SubprocVecEnv(fns, start_method=config.start_method)
-        if config.workers > 1
-        else DummyVecEnv(fns)
-    )
+EnvFactories = list[Callable[[], gym.Env[Any, Any]]]
+VecEnvClass = Callable[[EnvFactories], VecEnv]
+"""What runs the envs, built from one factory per env like SB3's ``SubprocVecEnv``: the
+default ``SubprocVecEnv`` (``DummyVecEnv`` for one worker), or
+:class:`fsenav.rl.ray_vec_env.RayVecEnv` (Ray actors) with ``fsenav train --ray``."""
+
+
+def make_vec_env(config: TrainConfig, seed: int, vec_env_cls: VecEnvClass | None = None) -> Any:
+    """``VecMonitor(SubprocVecEnv([GlobalPolicyEnv] * workers))``, seeded ``seed + k``
+    (``vec_env_cls`` in place of ``SubprocVecEnv`` when given)."""
+    fns: EnvFactories = [partial(make_global_env, config.env) for _ in range(config.workers)]
+    if vec_env_cls is not None:
+        venv = vec_env_cls(fns)
+    elif config.workers > 1:
+        venv = SubprocVecEnv(fns, start_method=config.start_method)
+    else:
+        venv = DummyVecEnv(fns)
     venv.seed(seed)
     state = _paths(config.out)
     state["monitor"].mkdir(parents=True, exist_ok=True)
@@ -362,8 +369,14 @@ def _warm_start(model: Any, config: TrainConfig) -> None:
     )
 
 
-def train(config: TrainConfig, resume: bool = False) -> TrainState:
-    """Train (or continue) until ``config.frames`` frames; returns the final state."""
+def train(
+    config: TrainConfig, resume: bool = False, vec_env_cls: VecEnvClass | None = None
+) -> TrainState:
+    """Train (or continue) until ``config.frames`` frames; returns the final state.
+
+    ``vec_env_cls`` runs the rollouts' envs (:data:`VecEnvClass`; default: subprocesses); the
+    checkpoints and their resume do not depend on it.
+    """
     torch.set_num_threads(1)
     paths = _paths(config.out)
     if not resume and paths["latest"].exists():
@@ -371,7 +384,7 @@ def train(config: TrainConfig, resume: bool = False) -> TrainState:
     state = _check_resume(config) if resume else TrainState()
     config.out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(paths["config"], config.to_json())
-    venv = make_vec_env(config, config.seed + 1000 * state.runs)
+    venv = make_vec_env(config, config.seed + 1000 * state.runs, vec_env_cls)
     try:
         if resume:
             model = MaskablePPO.load(str(paths["latest"]), env=venv, device=config.device)
