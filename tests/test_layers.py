@@ -23,6 +23,7 @@ LAYERS: dict[str, int] = {
     "sim": 1,
     "mapping": 1,
     "planning": 1,
+    "cluster": 1,
     "perception": 2,
     "frontier": 2,
     "policy": 3,

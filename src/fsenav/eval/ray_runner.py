@@ -22,9 +22,9 @@ from typing import Any, Final
 import ray
 from ray.exceptions import RayTaskError
 
+from fsenav.cluster.session import LOCAL, ray_session
 from fsenav.core.errors import FsenavError
 from fsenav.eval.runner import EvalConfig, run_chunk_in_worker, run_evaluation
-from fsenav.io.cluster import LOCAL, ray_session
 
 TASK_RETRIES: Final[int] = 3
 """Re-runs of a chunk whose worker died (Ray's ``max_retries``)."""
@@ -68,8 +68,8 @@ def run_evaluation_on_ray(
 
     Args:
         config: the run; ``config.workers`` is the CPU count of a local Ray (``address`` =
-            :data:`~fsenav.io.cluster.LOCAL`), a cluster runs as many tasks as it has CPUs.
-        address: the cluster (:func:`fsenav.io.cluster.ray_session`).
+            :data:`~fsenav.cluster.session.LOCAL`), a cluster runs as many tasks as it has CPUs.
+        address: the cluster (:func:`fsenav.cluster.session.ray_session`).
         progress: show the progress bar.
 
     Raises:

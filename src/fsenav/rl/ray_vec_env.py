@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
-from fsenav.io.cluster import LOCAL, ray_session
+from fsenav.cluster.session import LOCAL, ray_session
 from fsenav.rl.train import TrainConfig, TrainState, train
 
 
@@ -95,7 +95,7 @@ class RayVecEnv(VecEnv):
 
     Args:
         env_fns: picklable factories (e.g. ``partial(make_global_env, config)``), called inside
-            the actors; needs an open Ray session (:func:`fsenav.io.cluster.ray_session`).
+            the actors; needs an open Ray session (:func:`fsenav.cluster.session.ray_session`).
     """
 
     def __init__(self, env_fns: list[Callable[[], gym.Env[Any, Any]]]) -> None:
@@ -181,7 +181,7 @@ def train_on_ray(config: TrainConfig, address: str = LOCAL, resume: bool = False
 
     Args:
         config: the run (checkpoints, resume and outputs as without Ray).
-        address: the cluster (:func:`fsenav.io.cluster.ray_session`); :data:`LOCAL` starts a
+        address: the cluster (:func:`fsenav.cluster.session.ray_session`); :data:`LOCAL` starts a
             Ray of ``config.workers`` CPUs, one per actor.
         resume: continue ``OUT/checkpoints/latest.zip`` (made with or without Ray).
 

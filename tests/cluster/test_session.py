@@ -11,7 +11,7 @@ import pytest
 import ray
 
 from fsenav.cli import main
-from fsenav.io.cluster import ClusterUnreachableError, probe
+from fsenav.cluster.session import ClusterUnreachableError, probe
 
 DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
 
