@@ -38,6 +38,11 @@ def register(sub: SubParsers) -> None:
     )
     policy.add_argument("--json", action="store_true", help="print one JSON object")
     policy.set_defaults(func=_bench_policy)
+    on_ray = targets.add_parser("ray", help="eval episodes/s: --ray against --workers, alternated")
+    on_ray.add_argument("--episodes", type=positive_int, default=20, help="val episodes per run")
+    on_ray.add_argument("--repeats", type=positive_int, default=3, help="runs of each kind")
+    on_ray.add_argument("--json", action="store_true", help="print one JSON object")
+    on_ray.set_defaults(func=_bench_ray)
 
 
 def _print(result: dict[str, Any], as_json: bool) -> None:
@@ -89,4 +94,12 @@ def _bench_policy(args: argparse.Namespace) -> int:
         net = net.with_candidate_context(env.input_cell_m)
     result = benchmark_policy(net, io.observation_space(), io.action_space(), threads=args.threads)
     _print(dict(result), args.json)
+    return 0
+
+
+def _bench_ray(args: argparse.Namespace) -> int:
+    from fsenav.bench.ray_bench import RayBenchConfig, run_ray_benchmark
+
+    config = RayBenchConfig(episodes=args.episodes, repeats=args.repeats)
+    _print(run_ray_benchmark(config), args.json)
     return 0
