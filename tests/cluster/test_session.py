@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 import ray
 
-from fsenav.cli import main
-from fsenav.cluster.session import ClusterUnreachableError, probe
+from fsenav.cli import build_parser, main
+from fsenav.cluster.session import LOCAL, ClusterUnreachableError, probe
 
 DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
 
@@ -64,3 +64,13 @@ def test_a_listening_port_passes_the_probe() -> None:
         server.listen(1)
         probe(f"127.0.0.1:{server.getsockname()[1]}")
         probe(f"ray://127.0.0.1:{server.getsockname()[1]}")
+
+
+def test_a_bare_ray_flag_means_a_local_ray() -> None:
+    """`--ray` without ADDRESS parses to the session's LOCAL for eval and train (the command
+    line spells it without importing Ray); with one it is kept as given."""
+    parser = build_parser()
+    for command in (["eval", "--method", "frontier", "--out", "o"], ["train"]):
+        assert parser.parse_args([*command, "--ray"]).ray == LOCAL
+        assert parser.parse_args([*command, "--ray", "head:6379"]).ray == "head:6379"
+        assert parser.parse_args(command).ray is None
