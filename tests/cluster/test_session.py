@@ -1,5 +1,5 @@
 """An unreachable or malformed Ray address is a one-line error within 30 s, before anything is
-written to OUT, for `fsenav eval --ray` and `fsenav train --ray`."""
+written to OUT, for `fsenav eval --ray` and `fsenav train --ray`; a bare `--ray` is a local Ray."""
 
 from __future__ import annotations
 
