@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-import logging
 import os
 import signal
 import threading
@@ -15,9 +14,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import ray
 
 from fsenav.cli import main
+from fsenav.cluster.session import LOCAL, ray_session
 from fsenav.eval.ray_runner import run_evaluation_on_ray
 from fsenav.eval.runner import EPISODES_FILE, EvalConfig, read_done, run_evaluation
 from fsenav.sim.episodes import load_split, write_episode_file
@@ -30,9 +29,8 @@ SCENES = ("house_1000000.glb", "house_1000001.glb", "house_1000002.glb")
 @pytest.fixture(scope="module")
 def local_ray() -> Iterator[None]:
     """One local Ray of 2 CPUs for the module (the runner uses an open session as it is)."""
-    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
-    yield
-    ray.shutdown()
+    with ray_session(LOCAL, num_cpus=2):
+        yield
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import io
 import json
-import logging
 import zipfile
 from collections.abc import Iterator
 from functools import partial
@@ -14,11 +13,11 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-import ray
 import torch
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from fsenav.cli import main
+from fsenav.cluster.session import LOCAL, ray_session
 from fsenav.rl.ray_vec_env import RayVecEnv, train_on_ray
 from fsenav.rl.train import TrainConfig, train
 
@@ -26,9 +25,8 @@ from fsenav.rl.train import TrainConfig, train
 @pytest.fixture(scope="module")
 def local_ray() -> Iterator[None]:
     """One local Ray of 2 CPUs for the module (training uses an open session as it is)."""
-    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
-    yield
-    ray.shutdown()
+    with ray_session(LOCAL, num_cpus=2):
+        yield
 
 
 def test_actors_step_reset_and_answer_like_dummy_vec_env(local_ray: None) -> None:

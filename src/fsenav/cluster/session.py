@@ -90,7 +90,12 @@ def ray_session(address: str = LOCAL, num_cpus: int | None = None) -> Iterator[N
         yield
         return
     if address == LOCAL:
-        ray.init(num_cpus=num_cpus, include_dashboard=False, logging_level=logging.WARNING)
+        ray.init(  # "local": a new Ray even where one started by `ray start` runs
+            address=LOCAL,
+            num_cpus=num_cpus,
+            include_dashboard=False,
+            logging_level=logging.WARNING,
+        )
     else:
         if address != "auto":
             probe(address)
