@@ -50,7 +50,7 @@ from fsenav.frontier import (
     exclusion_radius_cells,
     global_step_frontiers,
 )
-from fsenav.mapping import MapperConfig, SemanticMapper
+from fsenav.mapping import FrameProjection, MapperConfig, SemanticMapper
 from fsenav.perception.segmenter import Segmenter
 from fsenav.planning import (
     EmptyGoalError,
@@ -253,13 +253,35 @@ class NavAgent:
             np.asarray(observations["gps"]).reshape(-1),
             float(np.asarray(observations["compass"]).reshape(-1)[0]),
         )
+        self._observe_motion(pose)
+        scores = self.segmenter.segment(small)
+        self.mapper.update(self._depth_metres(small["depth"]), scores, pose, self._intrinsics)
+        self._observed(pose, int(np.asarray(observations["objectgoal"]).reshape(-1)[0]))
+
+    def observe_projection(self, frame: FrameProjection, pose: Pose2D, task_id: int) -> None:
+        """:meth:`observe` with the frame's per-cell evidence already made (no images).
+
+        The map-level training env computes ``frame`` from the house's top-down layers; the
+        mapper fuses it by its own rules and everything after (collision map, frontiers,
+        planner) is unchanged.
+
+        Args:
+            frame: evidence on the mapper's global grid.
+            pose: the agent's map-frame pose (``pose_from_gps_compass`` of the observation).
+            task_id: the ``objectgoal`` task id.
+        """
+        self._observe_motion(pose)
+        self.mapper.fuse_projection(frame, pose)
+        self._observed(pose, task_id)
+
+    def _observe_motion(self, pose: Pose2D) -> None:
         state = self.state
         if state.prev_pose is not None and state.last_action is not None:
             self.planner.observe_step(state.prev_pose, pose, state.last_action)
-        scores = self.segmenter.segment(small)
-        self.mapper.update(self._depth_metres(small["depth"]), scores, pose, self._intrinsics)
+
+    def _observed(self, pose: Pose2D, task: int) -> None:
+        state = self.state
         state.trajectory_xy.append((pose.x_m, pose.y_m))
-        task = int(np.asarray(observations["objectgoal"]).reshape(-1)[0])
         state.pose_now = pose
         state.category_id = category_id(goal_category_name(task))
         state.map_version += 1

@@ -10,9 +10,11 @@ from fsenav.bench.agent_bench import AgentBenchConfig
 from fsenav.bench.policy_bench import benchmark_policy
 from fsenav.bench.seg_bench import benchmark_segmenter
 from fsenav.bench.sim_bench import SimBenchConfig
+from fsenav.bench.train_bench import TrainBenchConfig
 from fsenav.cli.common import (
     SubParsers,
     add_field,
+    add_world_argument,
     config_default,
     param_default,
     positive_int,
@@ -57,6 +59,21 @@ def register(sub: SubParsers) -> None:
     )
     seg.add_argument("--json", action="store_true", help="print one JSON object")
     seg.set_defaults(func=_bench_seg)
+    train = targets.add_parser(
+        "train", help="map-level training env against the rendering env: map IoU, frames/s"
+    )
+    add_field(train, "--preset", TrainBenchConfig, "preset", choices=("paper", "cpu", "debug"))
+    add_field(train, "--houses", TrainBenchConfig, "houses", type=positive_int)
+    add_field(
+        train, "--episodes-per-house", TrainBenchConfig, "episodes_per_house", type=positive_int
+    )
+    add_field(train, "--decisions", TrainBenchConfig, "decisions", type=positive_int)
+    add_field(train, "--workers", TrainBenchConfig, "workers", type=positive_int)
+    add_field(train, "--speed-decisions", TrainBenchConfig, "speed_decisions", type=positive_int)
+    add_field(train, "--seed", TrainBenchConfig, "seed", type=int)
+    add_world_argument(train, "house generator", config_default(TrainBenchConfig, "world"))
+    train.add_argument("--json", action="store_true", help="print one JSON object")
+    train.set_defaults(func=_bench_train)
     policy = targets.add_parser("policy", help="global policy inference per decision")
     policy.add_argument(
         "--preset", default=NET_PRESETS[0], choices=NET_PRESETS, help="env and network preset"
@@ -101,6 +118,23 @@ def _bench_agent(args: argparse.Namespace) -> int:
     from fsenav.bench.agent_bench import run_agent_benchmark
 
     _print(run_agent_benchmark(AgentBenchConfig(episodes=args.episodes)), args.json)
+    return 0
+
+
+def _bench_train(args: argparse.Namespace) -> int:
+    from fsenav.bench.train_bench import run_train_benchmark
+
+    config = TrainBenchConfig(
+        preset=args.preset,
+        houses=args.houses,
+        episodes_per_house=args.episodes_per_house,
+        decisions=args.decisions,
+        workers=args.workers,
+        speed_decisions=args.speed_decisions,
+        seed=args.seed,
+        world=args.world,
+    )
+    _print(run_train_benchmark(config), args.json)
     return 0
 
 

@@ -18,6 +18,7 @@ from fsenav.core.errors import FsenavError
 from fsenav.policy.policy_io import METHODS
 from fsenav.rl.global_env import EnvPreset, EpisodeSourceConfig, GlobalEnvConfig
 from fsenav.rl.imitation import ImitationConfig
+from fsenav.rl.map_env import check_sim
 from fsenav.rl.train import TrainConfig
 
 PRESETS: tuple[EnvPreset, ...] = ("paper", "cpu", "debug")
@@ -79,6 +80,11 @@ def register(sub: SubParsers) -> None:
         help="fse only: score each frontier from the map around it (a head beside the paper's "
         "network, fsenav.policy.candidate_context)",
     )
+    add_field(
+        parser, "--sim", TrainConfig, "sim", metavar="WORLD",
+        help="training world: render (the rendering env; the default for now, as no policy is "
+        "trained on map yet) or map (the map-level env: no rendering, a 2-D visibility sweep)",
+    )  # fmt: skip
     add_field(parser, "--device", TrainConfig, "device")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=_train)
@@ -94,6 +100,7 @@ def _train(args: argparse.Namespace) -> int:
             f"--imitation-temperature must be >= 0 metres, got {args.imitation_temperature}"
         )
 
+    check_sim(args.sim)
     default = GlobalEnvConfig.preset(args.preset, args.method).episodes
     episodes = replace(
         default,
@@ -112,6 +119,7 @@ def _train(args: argparse.Namespace) -> int:
         seed=args.seed,
         checkpoint_every=args.checkpoint_every,
         device=args.device,
+        sim=args.sim,
         progress=not args.no_progress,
         imitation=ImitationConfig(
             decisions=args.imitation,

@@ -327,6 +327,19 @@ class SemanticMapper:
             self._projection,
             num_categories=self._config.num_categories,
         )
+        self.fuse_projection(frame, pose)
+
+    def fuse_projection(self, frame: FrameProjection, pose: Pose2D) -> None:
+        """Fuse per-cell evidence made elsewhere (max over time, the category evidence rule)
+        and move the agent to ``pose``: the second half of :meth:`update`.
+
+        The map-level training env computes ``frame`` from a house's top-down layers instead of
+        projecting a rendered frame; the fusion rules are the same.
+
+        Args:
+            frame: evidence on cells of :attr:`global_grid` (its ``box`` inside the map).
+            pose: agent pose in the map frame.
+        """
         self._fuse(frame)
         self._move_agent(pose)
         policy = self._config.recenter_policy

@@ -315,7 +315,7 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
         sim_seed = int(self.np_random.integers(2**31)) if seed is not None else None
         obs, info = self.sim.reset(seed=sim_seed, options=options)
         self.agent.reset(seed=int(self.np_random.integers(2**31)))
-        self.agent.observe(obs)
+        self._perceive(obs)
         self.coverage.reset()
         self._coverage_gain()
         self._distance_m = float(info["distance_to_goal"])
@@ -338,7 +338,7 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
         while frames < self.config.global_step_interval:
             obs, _, terminated, truncated, info = self.sim.step(self.agent.decide())
             frames += 1
-            self.agent.observe(obs)
+            self._perceive(obs)
             terms = self._low_level_reward(info, terminated)
             sums += (terms.distance, terms.coverage, terms.time, terms.success)
             if terminated or truncated or self.agent.needs_global_goal():
@@ -358,6 +358,10 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
         self.sim.close()
 
     # -- internals ----------------------------------------------------------------------------
+
+    def _perceive(self, obs: dict[str, Any]) -> None:
+        """Hand the simulator's observation to the agent (the map-level env overrides it)."""
+        self.agent.observe(obs)
 
     def _observation(self) -> dict[str, Any]:
         context = self.agent.global_step_context()

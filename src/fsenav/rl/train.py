@@ -54,8 +54,9 @@ from fsenav.policy.checkpoint import DEFAULT_MAX_MB, export_policy
 from fsenav.policy.networks import PolicyNetConfig
 from fsenav.policy.policy_io import Method
 from fsenav.rl.curves import plot_learning_curves
-from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, make_global_env
+from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig
 from fsenav.rl.imitation import ImitationConfig, warm_start
+from fsenav.rl.map_env import check_sim, make_env
 
 Preset = Literal["paper", "cpu", "debug"]
 MONITOR_KEYS = ("success", "spl", "episode_frames")
@@ -135,6 +136,10 @@ class TrainConfig:
     """Size limit of the fp16 export."""
     env: GlobalEnvConfig = field(default_factory=GlobalEnvConfig)
     """The envs."""
+    sim: str = "render"
+    """The training world: ``render`` (:class:`~fsenav.rl.global_env.GlobalPolicyEnv`, the
+    default for now: no policy has been trained on ``map`` yet) or ``map``
+    (:class:`~fsenav.rl.map_env.MapLevelEnv`, no rendering)."""
     net: PolicyNetConfig = field(default_factory=PolicyNetConfig)
     """The network."""
     ppo: PPOConfig = field(default_factory=PPOConfig)
@@ -143,6 +148,7 @@ class TrainConfig:
     """Behaviour-cloning warm start from the oracle chooser before PPO (off by default)."""
 
     def __post_init__(self) -> None:
+        check_sim(self.sim)
         if self.net.context_radii and self.method != "fse":
             raise TrainError(
                 f"the candidate-context head reads the frontier channels, which {self.method} "
@@ -211,9 +217,9 @@ def _paths(out: Path) -> dict[str, Path]:
 
 
 def make_vec_env(config: TrainConfig, seed: int) -> Any:
-    """``VecMonitor(SubprocVecEnv([GlobalPolicyEnv] * workers))``, seeded ``seed + k``."""
+    """``VecMonitor(SubprocVecEnv([env] * workers))`` of world ``config.sim``, seeded ``seed+k``."""
     fns: list[Callable[[], gym.Env[Any, Any]]] = [
-        partial(make_global_env, config.env) for _ in range(config.workers)
+        partial(make_env, config.env, config.sim) for _ in range(config.workers)
     ]
     venv = (
         SubprocVecEnv(fns, start_method=config.start_method)
@@ -412,6 +418,12 @@ def _check_resume(config: TrainConfig) -> TrainState:
                 f"{paths['config']}: the run was {key} {saved.get(key)!r}, not "
                 f"{getattr(config, key)!r}; resume with the same --{key}"
             )
+    saved_sim = saved.get("sim", "render")  # runs saved before the map-level env rendered
+    if saved_sim != config.sim:
+        raise TrainError(
+            f"{paths['config']}: the run was trained with --sim {saved_sim}, not "
+            f"{config.sim!r}; resume with --sim {saved_sim} or start a fresh run in another --out"
+        )
     if bool(saved.get("net", {}).get("context_radii")) != bool(config.net.context_radii):
         flag = "with" if saved["net"]["context_radii"] else "without"
         raise TrainError(f"{paths['config']}: the run was made {flag} --candidate-context")

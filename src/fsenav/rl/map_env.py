@@ -1,0 +1,419 @@
+"""The map-level training env: :class:`GlobalPolicyEnv` without rendering (2-D visibility sweep).
+
+Design (chosen by measurement, ``fsenav bench train``). A profile of the rendering env (cpu
+preset, 160x120 frames, 400 low-level steps under cProfile) puts the time per low-level step
+at: local planner 36 % (Fast Marching 22 %, traversable map and collision window 14 %),
+rendering 16 %, the mapper's projection 13 %, the smooth-coverage reward 10 % (the explored
+area of the whole global map every step), the target check 7 %, and the global step's
+frontiers and observation 11 %. Replacing only the renderer by a 2.5-D ray caster (design
+"a": depth + semantic frames for the unchanged mapper) removes at most the 16 %; replacing
+frame + projection by a sweep written straight into the map removes ~29 % and keeps every
+rule downstream of the map (frontiers, masks, planner, collisions, reward) literally the same
+code. That is what :class:`MapLevelEnv` does; the planner and global-step costs are left as
+they are (the measured speed-up, and what stands between it and more, is in BENCHMARKS.md).
+
+One low-level step, per image column of the camera (``W`` rays on the ground plane through
+the camera, at the column's angle), sampled every half map cell out to the vision range:
+
+* each sample reads the house's :class:`~fsenav.sim.top_down.TopDownLayers` cell: the top of
+  its occupant ``T`` (0 for floor) and its category;
+* a pixel row of upward slope ``s`` (height ``h + s t`` at ground range ``t``) ends at the
+  first sample with ``h + s t <= T``; with the running horizon ``H`` (the largest
+  ``(T - h) / t`` so far, starting at the frustum's lower edge) the rows ending at a sample
+  are those with ``H < s <= min((T - h) / t, upper edge)``: ``rows = fy' * (that span)``;
+  rows above every occluder end on the ceiling (over the house's floor) instead;
+* a sample's points have heights ``h + H t .. h + min(...) t``: in the obstacle band they
+  count as obstacle points, anything counts as explored points, an object's as category points
+  (ground truth scores 1), each weighted by its rows, binned on the mapper's cells and
+  thresholded by the mapper's ``*_min_points``; samples nearer than the depth sensor's minimum
+  (``z < min_depth_m``) occlude but add no points, as the clipped depth does;
+* the view wedge: per column, every sample up to its farthest floor return (points below the
+  obstacle band) is explored, as :func:`fsenav.mapping.projection.view_wedge_cells` does;
+* the result is a :class:`~fsenav.mapping.projection.FrameProjection` that
+  :meth:`fsenav.agent.NavAgent.observe_projection` fuses with the mapper's rules (max over
+  time, the category evidence rule of ``category_min_frames``).
+
+Motion, collisions, episodes, metrics, reward and episode ends are the rendering env's own:
+the simulator (:class:`~fsenav.sim.env.ObjectNavEnv`) runs with a renderer that draws
+nothing (:class:`BlankRenderer`), and :class:`MapLevelEnv` overrides only how an observation
+reaches the agent. Simplifications against rendered frames: the layers' (occupants are solid
+prisms from the floor, overhead geometry left out, one occupant per cell), pixel rows counted
+as a continuous span (no pixel quantisation), ground-truth segmentation only. Optional
+perception noise (:class:`PerceptionNoiseConfig`, off by default; its rates are to be measured
+from the learned segmenter on the tune split, not yet done) drops goal-category evidence and
+adds false-positive category blobs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from fsenav.core.categories import NUM_CATEGORIES, category_id, goal_category_name
+from fsenav.core.errors import FsenavError
+from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
+from fsenav.core.grid import GridSpec
+from fsenav.core.observations import CameraConfig
+from fsenav.mapping.projection import CellBox, FrameProjection, ProjectionConfig, vision_box
+from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
+from fsenav.sim.episodes import ObjectNavEpisode
+from fsenav.sim.navigability import NavGrid
+from fsenav.sim.renderer import RenderedFrame
+from fsenav.sim.scene import Scene
+from fsenav.sim.top_down import TopDownLayers
+
+SimKind = Literal["map", "render"]
+SIM_KINDS: tuple[SimKind, ...] = ("map", "render")
+"""The training worlds of ``fsenav train --sim``: ``map`` (this module) or ``render``."""
+
+
+class UnknownSimError(FsenavError, ValueError):
+    """A training world name that is not one of :data:`SIM_KINDS`."""
+
+
+@dataclass(frozen=True)
+class PerceptionNoiseConfig:
+    """Segmentation errors of the map-level env (defaults: none; rates not measured yet)."""
+
+    goal_miss_rate: float = 0.0
+    """Probability that one frame's category points of the episode's goal category are lost."""
+    false_positive_rate: float = 0.0
+    """Probability per frame of one false-positive blob of a random goal category on a random
+    visible floor sample."""
+    false_positive_radius_cells: int = 2
+    """Half-size of a false-positive blob (a square of ``2 r + 1`` cells)."""
+
+    def __post_init__(self) -> None:
+        for name in ("goal_miss_rate", "false_positive_rate"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise FsenavError(f"PerceptionNoiseConfig.{name} must lie in [0, 1]")
+
+    @property
+    def enabled(self) -> bool:
+        return self.goal_miss_rate > 0.0 or self.false_positive_rate > 0.0
+
+
+@dataclass(frozen=True)
+class MapEnvConfig:
+    """Settings of the sweep (the env's other settings are its :class:`GlobalEnvConfig`)."""
+
+    columns: int | None = None
+    """Rays per frame; None = one per image column of the camera (its width)."""
+    noise: PerceptionNoiseConfig = field(default_factory=PerceptionNoiseConfig)
+    """Optional segmentation errors."""
+
+
+class BlankRenderer:
+    """A :class:`~fsenav.sim.env.FrameRenderer` that draws nothing (all-zero frames).
+
+    The map-level env never reads the frames; the simulator still returns them, at the
+    camera's size, so its observation space and checks hold.
+    """
+
+    def __init__(self, camera: CameraConfig) -> None:
+        h, w = camera.height_px, camera.width_px
+        self._frame = RenderedFrame(
+            rgb=np.zeros((h, w, 3), np.uint8),
+            depth_m=np.zeros((h, w), np.float32),
+            instance_id=np.zeros((h, w), np.int32),
+        )
+        for arr in (self._frame.rgb, self._frame.depth_m, self._frame.instance_id):
+            arr.flags.writeable = False
+
+    def load_scene(self, scene: Scene) -> None:
+        """Nothing to upload."""
+
+    def render(
+        self, position_xyz: tuple[float, float, float] | NDArray[np.floating], heading_rad: float
+    ) -> RenderedFrame:
+        return self._frame
+
+
+@dataclass(frozen=True, eq=False)
+class _Rays:
+    """Per-column ray constants of one camera (see :func:`sweep_frame`)."""
+
+    angle_rad: NDArray[np.float64]
+    """(W,) ray angle left of the heading."""
+    depth_per_range: NDArray[np.float64]
+    """(W,) depth ``z`` per metre of ground range along the ray (``cos`` of the angle)."""
+    rows_per_slope: NDArray[np.float64]
+    """(W,) pixel rows per unit of upward slope ``dh / dt``."""
+    half_slope: NDArray[np.float64]
+    """(W,) the frustum's upper (and minus its lower) edge, as a slope ``dh / dt``."""
+    range_m: NDArray[np.float64]
+    """(K,) ground range of the samples (every half cell)."""
+
+
+def camera_rays(
+    intrinsics: CameraIntrinsics, columns: int, vision_range_m: float, step_m: float
+) -> _Rays:
+    """Ray constants for ``columns`` rays spread over the image's columns."""
+    u = (np.arange(columns) + 0.5) * (intrinsics.width_px / columns) - intrinsics.cx_px
+    u_slope = u / intrinsics.fx_px
+    norm = np.hypot(1.0, u_slope)
+    half = (0.5 * intrinsics.height_px) / intrinsics.fy_px
+    # Rows per ray: a ray stands for width/columns image columns.
+    rows_per_slope = intrinsics.fy_px * norm * (intrinsics.width_px / columns)
+    steps = math.ceil(vision_range_m / step_m)
+    return _Rays(
+        angle_rad=np.arctan2(-u_slope, 1.0),
+        depth_per_range=1.0 / norm,
+        rows_per_slope=rows_per_slope,
+        half_slope=half / norm,
+        range_m=((np.arange(steps) + 0.5) * step_m).astype(np.float64),
+    )
+
+
+def _bin(
+    flat: NDArray[np.int64], weights: NDArray[np.float64], box: CellBox, min_points: int
+) -> NDArray[np.bool_]:
+    bh, bw = box.shape
+    counts = np.bincount(flat, weights=weights, minlength=bh * bw)
+    return (counts >= min_points - 1e-9).reshape(bh, bw)
+
+
+def sweep_frame(
+    layers: TopDownLayers,
+    start_xz_m: tuple[float, float],
+    start_heading_rad: float,
+    pose: Pose2D,
+    rays: _Rays,
+    grid: GridSpec,
+    projection: ProjectionConfig,
+    camera: CameraConfig,
+    num_categories: int = NUM_CATEGORIES,
+) -> tuple[FrameProjection, _SweepSamples]:
+    """One frame's per-cell evidence from the house's top-down layers (module docstring).
+
+    Args:
+        layers: the house's layers (world frame).
+        start_xz_m: world ``(x, z)`` of the episode's start (the map frame's origin).
+        start_heading_rad: world heading of the start (the map frame's ``x`` axis).
+        pose: the agent's map-frame pose.
+        rays: the camera's rays (:func:`camera_rays`).
+        grid: the mapper's global grid.
+        projection: the mapper's per-frame rules.
+        camera: the camera (depth range).
+        num_categories: category channels ``C``.
+
+    Returns:
+        The evidence, and the samples (for perception noise).
+    """
+    h = projection.camera_height_m
+    phi = pose.yaw_rad + rays.angle_rad  # (W,)
+    t = rays.range_m  # (K,)
+    x = pose.x_m + np.cos(phi)[:, None] * t[None, :]  # (W, K) map frame
+    y = pose.y_m + np.sin(phi)[:, None] * t[None, :]
+    c, s = math.cos(start_heading_rad), math.sin(start_heading_rad)
+    wx = start_xz_m[0] - c * y - s * x
+    wz = start_xz_m[1] + s * y - c * x
+    li, lj, inside = layers.cells_of(wx, wz)
+    top = np.where(inside, layers.top_m[li, lj], 0.0)
+    house = inside & layers.in_house[li, lj]
+    cat = np.where(inside, layers.category[li, lj], 0)
+    half = rays.half_slope[:, None]
+    slope = (top - h) / t[None, :]  # (T - h) / t
+    horizon = np.maximum(np.maximum.accumulate(slope, axis=1), -half)
+    before = np.concatenate([np.broadcast_to(-half, (len(phi), 1)), horizon[:, :-1]], axis=1)
+    upper = np.minimum(slope, half)
+    rows = np.clip(upper - before, 0.0, None) * rays.rows_per_slope[:, None]
+    # Upward rows above every occluder end on the ceiling, between this sample's ceiling slope
+    # and the previous one's.
+    ceil = (layers.ceiling_m - h) / t
+    ceil_prev = np.concatenate([[np.inf], ceil[:-1]])
+    ceiling_rows = (
+        np.clip(
+            np.minimum(ceil_prev[None, :], half) - np.maximum(ceil[None, :], horizon), 0.0, None
+        )
+        * rays.rows_per_slope[:, None]
+        * house
+    )
+    depth = t[None, :] * rays.depth_per_range[:, None]
+    valid = (
+        (depth >= camera.min_depth_m)
+        & (depth < projection.max_depth_m)
+        & (t[None, :] <= projection.vision_range_m)
+    )
+    rows = np.where(valid, rows, 0.0)
+    ceiling_rows = np.where(valid, ceiling_rows, 0.0)
+    lo = np.maximum(h + before * t[None, :], 0.0)
+    hi = h + upper * t[None, :]
+    band_lo, band_hi = projection.obstacle_min_height_m, projection.obstacle_max_height_m
+    span = np.maximum(hi - lo, 1e-9)
+    in_band = np.clip(np.minimum(hi, band_hi) - np.maximum(lo, band_lo), 0.0, None) / span
+    in_band = np.where(hi - lo <= 1e-9, (lo >= band_lo) & (lo <= band_hi), in_band)
+    box = vision_box(grid, pose, projection.vision_range_m)
+    i = np.floor((y - grid.origin_y_m) / grid.cell_m).astype(np.int64)
+    j = np.floor((x - grid.origin_x_m) / grid.cell_m).astype(np.int64)
+    on_map = (i >= box.i0) & (i < box.i1) & (j >= box.j0) & (j < box.j1)
+    flat = np.where(on_map, (i - box.i0) * (box.j1 - box.j0) + (j - box.j0), 0)
+    rows = rows * on_map
+    ceiling_rows = ceiling_rows * on_map
+    obstacle = _bin(flat.ravel(), (rows * in_band).ravel(), box, projection.obstacle_min_points)
+    explored = _bin(
+        flat.ravel(), (rows + ceiling_rows).ravel(), box, projection.explored_min_points
+    )
+    if projection.fill_view_wedge:
+        floor_return = (rows > 0) & (lo < band_lo)
+        k = np.arange(len(t))
+        reach = np.where(floor_return, k[None, :], -1).max(axis=1)
+        wedge = (k[None, :] <= reach[:, None]) & on_map
+        explored.reshape(-1)[flat[wedge]] = True
+    categories = np.zeros((num_categories, *box.shape), bool)
+    present = []
+    is_object = (cat > 0) & (rows > 0)
+    for cid in np.unique(cat[is_object]):
+        sel = is_object & (cat == cid)
+        cells = _bin(flat[sel], rows[sel], box, projection.category_min_points)
+        if cells.any():
+            categories[int(cid) - 1] = cells
+            present.append(int(cid) - 1)
+    samples = _SweepSamples(flat, rows, lo < band_lo)
+    return FrameProjection(box, obstacle, explored, categories, tuple(present)), samples
+
+
+@dataclass(frozen=True, eq=False)
+class _SweepSamples:
+    flat: NDArray[np.int64]
+    rows: NDArray[np.float64]
+    floor: NDArray[np.bool_]
+
+
+def _apply_noise(
+    frame: FrameProjection,
+    samples: _SweepSamples,
+    goal_index: int,
+    noise: PerceptionNoiseConfig,
+    rng: np.random.Generator,
+) -> FrameProjection:
+    """Drop the goal category's evidence and/or add a false-positive blob (copies)."""
+    categories = frame.categories
+    present = set(frame.present_categories)
+    if noise.goal_miss_rate > 0 and goal_index in present and rng.random() < noise.goal_miss_rate:
+        categories = categories.copy()
+        categories[goal_index] = False
+        present.discard(goal_index)
+    if noise.false_positive_rate > 0 and rng.random() < noise.false_positive_rate:
+        visible = np.flatnonzero(((samples.rows > 0) & samples.floor).ravel())
+        if visible.size:
+            from_goals = [category_id(goal_category_name(k)) - 1 for k in range(6)]
+            c = int(rng.choice(from_goals))
+            cell = int(samples.flat.ravel()[visible[rng.integers(visible.size)]])
+            bw = frame.box.shape[1]
+            ci, cj = divmod(cell, bw)
+            r = noise.false_positive_radius_cells
+            if categories is frame.categories:
+                categories = categories.copy()
+            categories[c, max(ci - r, 0) : ci + r + 1, max(cj - r, 0) : cj + r + 1] = True
+            present.add(c)
+    if categories is frame.categories:
+        return frame
+    return FrameProjection(
+        frame.box, frame.obstacle, frame.explored, categories, tuple(sorted(present))
+    )
+
+
+class MapLevelEnv(GlobalPolicyEnv):
+    """:class:`GlobalPolicyEnv` whose agent sees a 2-D visibility sweep instead of frames.
+
+    Same observation space, action space, masks, reward terms, episode ends, houses, episodes,
+    dynamics and collisions as :class:`GlobalPolicyEnv` (it is one, with a
+    :class:`BlankRenderer` and its own :meth:`_perceive`); what the map holds after each step
+    is computed as the module docstring describes. See :class:`GlobalPolicyEnv` for the
+    gymnasium sections.
+
+    Args:
+        config: the env settings (those of the rendering env; the camera's size sets the rays).
+        episodes / scene_loader: explicit episodes (tests); by default from ``config.episodes``.
+        map_config: the sweep's settings.
+    """
+
+    def __init__(
+        self,
+        config: GlobalEnvConfig | None = None,
+        episodes: Sequence[ObjectNavEpisode] | None = None,
+        scene_loader: Callable[[str], Scene] | None = None,
+        map_config: MapEnvConfig | None = None,
+    ) -> None:
+        config = config if config is not None else GlobalEnvConfig()
+        super().__init__(config, episodes, scene_loader, BlankRenderer(config.sim.camera))
+        self.map_config = map_config if map_config is not None else MapEnvConfig()
+        mapper = self.config.mapper
+        self._projection = mapper.projection
+        intrinsics = self.config.agent.processing_intrinsics
+        columns = self.map_config.columns or intrinsics.width_px
+        self._rays = camera_rays(intrinsics, columns, mapper.vision_range_m, 0.5 * mapper.cell_m)
+        self._layers: dict[str, TopDownLayers] = {}
+
+    def layers(self) -> TopDownLayers:
+        """The current house's top-down layers (built once per house)."""
+        scene = self.sim.scene
+        found = self._layers.get(scene.scene_id)
+        if found is None:
+            navgrid: NavGrid = self.sim.navgrid
+            found = TopDownLayers.from_scene(scene, navgrid, self._projection.obstacle_max_height_m)
+            self._layers[scene.scene_id] = found
+            while len(self._layers) > self.config.sim.scene_cache_size:
+                self._layers.pop(next(iter(self._layers)))
+        return found
+
+    def _perceive(self, obs: dict[str, Any]) -> None:
+        pose = pose_from_gps_compass(
+            np.asarray(obs["gps"]).reshape(-1), float(np.asarray(obs["compass"]).reshape(-1)[0])
+        )
+        episode = self.sim.episode
+        start = episode.start_position
+        frame, samples = sweep_frame(
+            self.layers(),
+            (float(start[0]), float(start[2])),
+            episode.start_heading_rad,
+            pose,
+            self._rays,
+            self.agent.mapper.global_grid,
+            self._projection,
+            self.config.sim.camera,
+            self.config.mapper.num_categories,
+        )
+        task = int(np.asarray(obs["objectgoal"]).reshape(-1)[0])
+        noise = self.map_config.noise
+        if noise.enabled:
+            goal_index = category_id(goal_category_name(task)) - 1
+            frame = _apply_noise(frame, samples, goal_index, noise, self.np_random)
+        self.agent.observe_projection(frame, pose, task)
+
+
+def make_env(
+    config: GlobalEnvConfig,
+    sim: str = "render",
+    episodes_dir: Path | str | None = None,
+    map_config: MapEnvConfig | None = None,
+) -> GlobalPolicyEnv:
+    """The training env of world ``sim`` (what ``SubprocVecEnv`` workers call; 1 torch thread).
+
+    Raises:
+        UnknownSimError: ``sim`` is not one of :data:`SIM_KINDS`.
+    """
+    check_sim(sim)
+    torch.set_num_threads(1)
+    if episodes_dir is not None:
+        config = replace(config, episodes=replace(config.episodes, dataset_dir=str(episodes_dir)))
+    if sim == "map":
+        return MapLevelEnv(config, map_config=map_config)
+    return GlobalPolicyEnv(config)
+
+
+def check_sim(sim: str) -> SimKind:
+    """``sim`` as a :data:`SimKind`, or a one-line error naming the choices."""
+    if sim == "map":
+        return "map"
+    if sim == "render":
+        return "render"
+    raise UnknownSimError(f"unknown training world --sim {sim!r}; expected one of: map, render")

@@ -1,0 +1,114 @@
+"""Top-down layers of a house for rendering-free perception (the map-level training env).
+
+:class:`TopDownLayers` rasterises a :class:`~fsenav.sim.scene.Scene`'s triangles onto the
+cells of its :class:`~fsenav.sim.navigability.NavGrid` (same origin, same 5 cm cells, row along
+world ``z``, column along world ``x``):
+
+* ``top_m``: the height of the highest occupant of each cell, metres above the floor (0 for
+  bare floor and empty cells): walls reach the ceiling, furniture its own top;
+* ``category``: the 1-based category id of that highest occupant (0 for structure, floor and
+  nothing);
+* ``in_house``: cells with floor under them (the ceiling above them returns depth).
+
+Simplifications (each one is a difference from the rendered frames the mapper sees):
+
+* every occupant is a solid prism from the floor to its top: the floor under a table or
+  between chair legs is hidden, the gap under a bed is closed;
+* geometry whose lowest point lies above ``overhead_min_m`` (door lintels, lamps, the ceiling)
+  is left out: doorways are open to the ceiling;
+* a cell holds one occupant, the tallest: a vase on a table is the vase (category and top).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from fsenav.sim.navigability import NavGrid
+from fsenav.sim.scene import Scene
+
+_SUBPIXEL_BITS = 4
+"""Fixed-point bits of the vertex coordinates handed to OpenCV's rasteriser (as NavGrid)."""
+
+
+@dataclass(frozen=True, eq=False)
+class TopDownLayers:
+    """Per-cell occupant height and category of one house, on its NavGrid's cells.
+
+    Attributes:
+        origin_x_m: world ``x`` of the corner at column 0 (the NavGrid's).
+        origin_z_m: world ``z`` of the corner at row 0.
+        cell_m: cell edge, metres.
+        top_m: (rows, cols) float32 top of the highest occupant, metres above the floor.
+        category: (rows, cols) int32 1-based category id of that occupant (0 = none).
+        in_house: (rows, cols) bool cells under the house's roof (its floor).
+        ceiling_m: the ceiling height, metres.
+    """
+
+    origin_x_m: float
+    origin_z_m: float
+    cell_m: float
+    top_m: NDArray[np.float32]
+    category: NDArray[np.int32]
+    in_house: NDArray[np.bool_]
+    ceiling_m: float
+
+    @classmethod
+    def from_scene(
+        cls, scene: Scene, navgrid: NavGrid, overhead_min_m: float = 1.38
+    ) -> TopDownLayers:
+        """Rasterise ``scene`` onto ``navgrid``'s cells.
+
+        Args:
+            scene: the house.
+            navgrid: its navigable grid (frame and floor).
+            overhead_min_m: triangles whose lowest vertex is at least this high are left out
+                (the top of the mapper's obstacle band, camera height + 0.5 m).
+        """
+        mesh = scene.mesh
+        tris = mesh.positions[mesh.faces].astype(np.float64)  # (F, 3, 3)
+        ymin, ymax = tris[:, :, 1].min(axis=1), tris[:, :, 1].max(axis=1)
+        floor_like = ymax <= navgrid.config.floor_max_height_m
+        keep = ~floor_like & (ymin < overhead_min_m)
+        order = np.flatnonzero(keep)[np.argsort(ymax[keep], kind="stable")]
+        category_of = scene.instance_to_category_ids()
+        face_instance = mesh.instance_ids[mesh.faces[:, 0]]
+        top = np.zeros(navgrid.shape, np.float32)
+        category = np.zeros(navgrid.shape, np.int32)
+        scale = float(1 << _SUBPIXEL_BITS)
+        cell = navgrid.cell_m
+        u = (tris[..., 0] - navgrid.origin_x_m) / cell - 0.5
+        v = (tris[..., 2] - navgrid.origin_z_m) / cell - 0.5
+        pts = np.round(np.stack([u, v], axis=-1) * scale).astype(np.int32)
+        # Ascending tops: the last triangle drawn on a cell is its highest occupant.
+        for f in order:
+            inst = int(face_instance[f])
+            cat = int(category_of[inst]) if 0 <= inst < len(category_of) else 0
+            cv2.fillConvexPoly(top, pts[f], float(ymax[f]), cv2.LINE_8, _SUBPIXEL_BITS)
+            cv2.fillConvexPoly(category, pts[f], cat, cv2.LINE_8, _SUBPIXEL_BITS)
+        return cls(
+            origin_x_m=navgrid.origin_x_m,
+            origin_z_m=navgrid.origin_z_m,
+            cell_m=cell,
+            top_m=top,
+            category=category,
+            in_house=navgrid.floor.copy(),
+            ceiling_m=float(scene.wall_height_m),
+        )
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (int(self.top_m.shape[0]), int(self.top_m.shape[1]))
+
+    def cells_of(
+        self, x_m: NDArray[np.floating], z_m: NDArray[np.floating]
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        """Row, column (clipped into the grid) of world points and whether they lie inside."""
+        i = np.floor((np.asarray(z_m) - self.origin_z_m) / self.cell_m).astype(np.int64)
+        j = np.floor((np.asarray(x_m) - self.origin_x_m) / self.cell_m).astype(np.int64)
+        rows, cols = self.shape
+        inside = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
+        return np.clip(i, 0, rows - 1), np.clip(j, 0, cols - 1), inside
