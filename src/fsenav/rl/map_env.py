@@ -20,7 +20,7 @@ the camera, at the column's angle), sampled every half map cell out to the visio
 * a pixel row of upward slope ``s`` (height ``h + s t`` at ground range ``t``) ends at the
   first sample with ``h + s t <= T``; with the running horizon ``H`` (the largest
   ``(T - h) / t`` so far, starting at the frustum's lower edge) the rows ending at a sample
-  are those with ``H < s <= min((T - h) / t, upper edge)``: ``rows = fy' * (that span)``;
+  are those with ``H < s <= min((T - h) / t, upper edge)``: the image rows of that span;
   rows above every occluder end on the ceiling (over the house's floor) instead;
 * a sample's points have heights ``h + H t .. h + min(...) t``: in the obstacle band they
   count as obstacle points, anything counts as explored points, an object's as category points
@@ -56,7 +56,12 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
-from fsenav.core.categories import NUM_CATEGORIES, category_id, goal_category_name
+from fsenav.core.categories import (
+    EXPLORED_CHANNEL,
+    NUM_CATEGORIES,
+    category_id,
+    goal_category_name,
+)
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
 from fsenav.core.grid import GridSpec
@@ -106,6 +111,8 @@ class MapEnvConfig:
 
     columns: int | None = None
     """Rays per frame; None = one per image column of the camera (its width)."""
+    step_cells: float = 0.5
+    """Ray sampling step along the ground, in map cells."""
     noise: PerceptionNoiseConfig = field(default_factory=PerceptionNoiseConfig)
     """Optional segmentation errors."""
 
@@ -142,34 +149,69 @@ class _Rays:
 
     angle_rad: NDArray[np.float64]
     """(W,) ray angle left of the heading."""
-    depth_per_range: NDArray[np.float64]
-    """(W,) depth ``z`` per metre of ground range along the ray (``cos`` of the angle)."""
     rows_per_slope: NDArray[np.float64]
     """(W,) pixel rows per unit of upward slope ``dh / dt``."""
+    column_weight: float
+    """Image columns one ray stands for."""
+    centre_row: float
+    """``cy``: the principal point's row."""
+    height_px: int
+    """Pixel rows of the image."""
     half_slope: NDArray[np.float64]
     """(W,) the frustum's upper (and minus its lower) edge, as a slope ``dh / dt``."""
     range_m: NDArray[np.float64]
     """(K,) ground range of the samples (every half cell)."""
+    valid: NDArray[np.bool_]
+    """(W, K) samples whose depth ``z`` lies in the sensor's range (and within the vision
+    range): nearer ones occlude but give no points, as the clipped depth does."""
 
 
 def camera_rays(
-    intrinsics: CameraIntrinsics, columns: int, vision_range_m: float, step_m: float
+    intrinsics: CameraIntrinsics,
+    columns: int,
+    vision_range_m: float,
+    step_m: float,
+    min_depth_m: float,
+    max_depth_m: float,
 ) -> _Rays:
-    """Ray constants for ``columns`` rays spread over the image's columns."""
+    """Ray constants for ``columns`` rays spread evenly over the image's columns."""
     u = (np.arange(columns) + 0.5) * (intrinsics.width_px / columns) - intrinsics.cx_px
     u_slope = u / intrinsics.fx_px
     norm = np.hypot(1.0, u_slope)
     half = (0.5 * intrinsics.height_px) / intrinsics.fy_px
-    # Rows per ray: a ray stands for width/columns image columns.
-    rows_per_slope = intrinsics.fy_px * norm * (intrinsics.width_px / columns)
     steps = math.ceil(vision_range_m / step_m)
+    t = ((np.arange(steps) + 0.5) * step_m).astype(np.float64)
+    depth = t[None, :] / norm[:, None]
+    valid = (depth >= min_depth_m) & (depth < max_depth_m) & (t[None, :] <= vision_range_m)
     return _Rays(
         angle_rad=np.arctan2(-u_slope, 1.0),
-        depth_per_range=1.0 / norm,
-        rows_per_slope=rows_per_slope,
+        rows_per_slope=intrinsics.fy_px * norm,
+        column_weight=intrinsics.width_px / columns,
+        centre_row=float(intrinsics.cy_px),
+        height_px=intrinsics.height_px,
         half_slope=half / norm,
-        range_m=((np.arange(steps) + 0.5) * step_m).astype(np.float64),
+        range_m=t,
+        valid=valid,
     )
+
+
+def _pixel_rows(
+    rays: _Rays, low: NDArray[np.float64], high: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Pixel rows (times the rays' column weight) whose upward slope lies in ``(low, high]``.
+
+    Row ``v`` of a column has slope ``-(v + 0.5 - cy) / R`` (``R`` rows per unit slope); the
+    rows above ``low`` are those with ``v < cy - 0.5 - low R``.
+    """
+    r = rays.rows_per_slope[:, None]
+    top = rays.centre_row - 0.5
+    n = rays.height_px
+
+    def below(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.clip(np.ceil(x), 0, n)
+
+    rows = below(top - low * r) - below(top - high * r)
+    return np.maximum(rows, 0.0) * rays.column_weight
 
 
 def _bin(
@@ -188,95 +230,94 @@ def sweep_frame(
     rays: _Rays,
     grid: GridSpec,
     projection: ProjectionConfig,
-    camera: CameraConfig,
     num_categories: int = NUM_CATEGORIES,
+    surface_shift_m: float = 0.025,
 ) -> tuple[FrameProjection, _SweepSamples]:
     """One frame's per-cell evidence from the house's top-down layers (module docstring).
 
     Args:
-        layers: the house's layers (world frame).
+        layers: the house's layers (world frame; their border cells are empty, as the
+            NavGrid's padding makes them).
         start_xz_m: world ``(x, z)`` of the episode's start (the map frame's origin).
         start_heading_rad: world heading of the start (the map frame's ``x`` axis).
         pose: the agent's map-frame pose.
         rays: the camera's rays (:func:`camera_rays`).
         grid: the mapper's global grid.
         projection: the mapper's per-frame rules.
-        camera: the camera (depth range).
         num_categories: category channels ``C``.
+        surface_shift_m: how much further along the ray an occupant's points are binned than
+            the sample that entered its cell (half a 5 cm cell: the rasteriser marks a cell
+            whose centre lies within half a cell of a surface, so an occupant's first cell
+            starts up to a cell before the surface the rendered points lie on).
 
     Returns:
         The evidence, and the samples (for perception noise).
     """
     h = projection.camera_height_m
-    phi = pose.yaw_rad + rays.angle_rad  # (W,)
-    t = rays.range_m  # (K,)
-    x = pose.x_m + np.cos(phi)[:, None] * t[None, :]  # (W, K) map frame
-    y = pose.y_m + np.sin(phi)[:, None] * t[None, :]
+    phi = pose.yaw_rad + rays.angle_rad  # (W,) map-frame ray angles
+    cos_p, sin_p = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    t = rays.range_m[None, :]  # (1, K)
+    # World cell of each sample: world = start + R(map), affine in t along each ray.
     c, s = math.cos(start_heading_rad), math.sin(start_heading_rad)
-    wx = start_xz_m[0] - c * y - s * x
-    wz = start_xz_m[1] + s * y - c * x
-    li, lj, inside = layers.cells_of(wx, wz)
-    top = np.where(inside, layers.top_m[li, lj], 0.0)
-    house = inside & layers.in_house[li, lj]
-    cat = np.where(inside, layers.category[li, lj], 0)
+    inv = 1.0 / layers.cell_m
+    wx0 = start_xz_m[0] - c * pose.y_m - s * pose.x_m
+    wz0 = start_xz_m[1] + s * pose.y_m - c * pose.x_m
+    li = np.floor(((wz0 - layers.origin_z_m) + (s * sin_p - c * cos_p) * t) * inv)
+    lj = np.floor(((wx0 - layers.origin_x_m) - (c * sin_p + s * cos_p) * t) * inv)
+    rows_n, cols_n = layers.shape
+    lflat = (np.clip(li, 0, rows_n - 1) * cols_n + np.clip(lj, 0, cols_n - 1)).astype(np.int64)
+    top = np.take(layers.top_m, lflat).astype(np.float64)
     half = rays.half_slope[:, None]
-    slope = (top - h) / t[None, :]  # (T - h) / t
+    slope = (top - h) / t  # (T - h) / t
     horizon = np.maximum(np.maximum.accumulate(slope, axis=1), -half)
     before = np.concatenate([np.broadcast_to(-half, (len(phi), 1)), horizon[:, :-1]], axis=1)
     upper = np.minimum(slope, half)
-    rows = np.clip(upper - before, 0.0, None) * rays.rows_per_slope[:, None]
-    # Upward rows above every occluder end on the ceiling, between this sample's ceiling slope
-    # and the previous one's.
-    ceil = (layers.ceiling_m - h) / t
+    rows = _pixel_rows(rays, before, upper)
+    rows *= rays.valid
+    # Upward rows above every occluder end on the ceiling (over the house's floor), between
+    # this sample's ceiling slope and the previous one's.
+    ceil = (layers.ceiling_m - h) / rays.range_m
     ceil_prev = np.concatenate([[np.inf], ceil[:-1]])
-    ceiling_rows = (
-        np.clip(
-            np.minimum(ceil_prev[None, :], half) - np.maximum(ceil[None, :], horizon), 0.0, None
-        )
-        * rays.rows_per_slope[:, None]
-        * house
+    ceiling_rows = _pixel_rows(
+        rays, np.maximum(ceil[None, :], horizon), np.minimum(ceil_prev[None, :], half)
     )
-    depth = t[None, :] * rays.depth_per_range[:, None]
-    valid = (
-        (depth >= camera.min_depth_m)
-        & (depth < projection.max_depth_m)
-        & (t[None, :] <= projection.vision_range_m)
-    )
-    rows = np.where(valid, rows, 0.0)
-    ceiling_rows = np.where(valid, ceiling_rows, 0.0)
-    lo = np.maximum(h + before * t[None, :], 0.0)
-    hi = h + upper * t[None, :]
+    ceiling_rows *= rays.valid & np.take(layers.in_house, lflat)
+    lo = np.maximum(h + before * t, 0.0)
+    hi = h + upper * t
     band_lo, band_hi = projection.obstacle_min_height_m, projection.obstacle_max_height_m
-    span = np.maximum(hi - lo, 1e-9)
-    in_band = np.clip(np.minimum(hi, band_hi) - np.maximum(lo, band_lo), 0.0, None) / span
-    in_band = np.where(hi - lo <= 1e-9, (lo >= band_lo) & (lo <= band_hi), in_band)
+    overlap = np.clip(np.minimum(hi, band_hi) - np.maximum(lo, band_lo), 0.0, None)
+    in_band = np.where(hi - lo > 1e-9, overlap / np.maximum(hi - lo, 1e-9), 0.0)
+    # Map cell of each sample's points.
     box = vision_box(grid, pose, projection.vision_range_m)
-    i = np.floor((y - grid.origin_y_m) / grid.cell_m).astype(np.int64)
-    j = np.floor((x - grid.origin_x_m) / grid.cell_m).astype(np.int64)
+    t_points = t + np.where(top > 0.0, surface_shift_m, 0.0)
+    inv_map = 1.0 / grid.cell_m
+    i = np.floor((pose.y_m - grid.origin_y_m + sin_p * t_points) * inv_map).astype(np.int64)
+    j = np.floor((pose.x_m - grid.origin_x_m + cos_p * t_points) * inv_map).astype(np.int64)
     on_map = (i >= box.i0) & (i < box.i1) & (j >= box.j0) & (j < box.j1)
     flat = np.where(on_map, (i - box.i0) * (box.j1 - box.j0) + (j - box.j0), 0)
-    rows = rows * on_map
-    ceiling_rows = ceiling_rows * on_map
-    obstacle = _bin(flat.ravel(), (rows * in_band).ravel(), box, projection.obstacle_min_points)
-    explored = _bin(
-        flat.ravel(), (rows + ceiling_rows).ravel(), box, projection.explored_min_points
-    )
+    rows *= on_map
+    ceiling_rows *= on_map
+    flat_r = flat.ravel()
+    obstacle = _bin(flat_r, (rows * in_band).ravel(), box, projection.obstacle_min_points)
+    explored = _bin(flat_r, (rows + ceiling_rows).ravel(), box, projection.explored_min_points)
+    floor_return = (rows > 0) & (lo < band_lo)
     if projection.fill_view_wedge:
-        floor_return = (rows > 0) & (lo < band_lo)
-        k = np.arange(len(t))
+        k = np.arange(rays.range_m.size)
         reach = np.where(floor_return, k[None, :], -1).max(axis=1)
         wedge = (k[None, :] <= reach[:, None]) & on_map
         explored.reshape(-1)[flat[wedge]] = True
     categories = np.zeros((num_categories, *box.shape), bool)
     present = []
+    cat = np.take(layers.category, lflat)
     is_object = (cat > 0) & (rows > 0)
-    for cid in np.unique(cat[is_object]):
-        sel = is_object & (cat == cid)
-        cells = _bin(flat[sel], rows[sel], box, projection.category_min_points)
-        if cells.any():
-            categories[int(cid) - 1] = cells
-            present.append(int(cid) - 1)
-    samples = _SweepSamples(flat, rows, lo < band_lo)
+    if is_object.any():
+        for cid in np.unique(cat[is_object]):
+            sel = is_object & (cat == cid)
+            cells = _bin(flat[sel], rows[sel], box, projection.category_min_points)
+            if cells.any():
+                categories[int(cid) - 1] = cells
+                present.append(int(cid) - 1)
+    samples = _SweepSamples(flat, rows, floor_return)
     return FrameProjection(box, obstacle, explored, categories, tuple(present)), samples
 
 
@@ -350,8 +391,19 @@ class MapLevelEnv(GlobalPolicyEnv):
         self._projection = mapper.projection
         intrinsics = self.config.agent.processing_intrinsics
         columns = self.map_config.columns or intrinsics.width_px
-        self._rays = camera_rays(intrinsics, columns, mapper.vision_range_m, 0.5 * mapper.cell_m)
+        camera = self.config.sim.camera
+        self._rays = camera_rays(
+            intrinsics,
+            columns,
+            mapper.vision_range_m,
+            self.map_config.step_cells * mapper.cell_m,
+            camera.min_depth_m,
+            mapper.max_depth_m,
+        )
         self._layers: dict[str, TopDownLayers] = {}
+        n = self.coverage.counts.shape[0]
+        self._area_m2 = np.zeros((n, n), np.float64)
+        self._changed: CellBox | None = None
 
     def layers(self) -> TopDownLayers:
         """The current house's top-down layers (built once per house)."""
@@ -379,7 +431,6 @@ class MapLevelEnv(GlobalPolicyEnv):
             self._rays,
             self.agent.mapper.global_grid,
             self._projection,
-            self.config.sim.camera,
             self.config.mapper.num_categories,
         )
         task = int(np.asarray(obs["objectgoal"]).reshape(-1)[0])
@@ -387,7 +438,27 @@ class MapLevelEnv(GlobalPolicyEnv):
         if noise.enabled:
             goal_index = category_id(goal_category_name(task)) - 1
             frame = _apply_noise(frame, samples, goal_index, noise, self.np_random)
+        if self.agent.state.map_version == 0:  # a new episode: the map was reset
+            self._area_m2.fill(0.0)
         self.agent.observe_projection(frame, pose, task)
+        self._changed = frame.box
+
+    def _coverage_gain(self) -> float:
+        """The rendering env's coverage gain, with the explored area per coarse cell updated
+        only where this step's frame could change it (the same numbers, without summing the
+        whole global map every step)."""
+        box = self._changed
+        if box is not None:
+            b = self.coverage.block_cells
+            bi0, bj0 = box.i0 // b, box.j0 // b
+            bi1, bj1 = -(-box.i1 // b), -(-box.j1 // b)
+            explored = self.agent.mapper.global_map[EXPLORED_CHANNEL]
+            part = explored[bi0 * b : bi1 * b, bj0 * b : bj1 * b] > 0
+            blocks = part.reshape(bi1 - bi0, b, bj1 - bj0, b).sum(axis=(1, 3))
+            self._area_m2[bi0:bi1, bj0:bj1] = blocks * self.coverage.map_cell_m**2
+            self._changed = None
+        pose = self.agent.mapper.agent_pose
+        return self.coverage.update_with_area(self._area_m2, pose.x_m, pose.y_m, pose.yaw_rad)
 
 
 def make_env(

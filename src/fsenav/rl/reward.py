@@ -159,7 +159,13 @@ class CoverageTracker:
             explored: (G, G) the mapper's global explored channel after this step's update.
             x_m, y_m, yaw_rad: the agent's map-frame pose.
         """
-        area = self.explored_area_m2(explored)
+        return self.update_with_area(self.explored_area_m2(explored), x_m, y_m, yaw_rad)
+
+    def update_with_area(
+        self, area: NDArray[np.float64], x_m: float, y_m: float, yaw_rad: float
+    ) -> float:
+        """:meth:`update` given the (n, n) explored area per coarse cell (m2), for a host that
+        keeps it up to date itself (the map-level env, from the cells each frame changed)."""
         self.counts += self.in_view(x_m, y_m, yaw_rad) & (area > 0)
         value = smooth_coverage(area, self.counts)
         gain = value - self.value_m2

@@ -14,8 +14,8 @@ Simplifications (each one is a difference from the rendered frames the mapper se
 
 * every occupant is a solid prism from the floor to its top: the floor under a table or
   between chair legs is hidden, the gap under a bed is closed;
-* geometry whose lowest point lies above ``overhead_min_m`` (door lintels, lamps, the ceiling)
-  is left out: doorways are open to the ceiling;
+* structure whose lowest point lies above ``overhead_min_m`` (door lintels, the ceiling) and
+  objects lying wholly above it are left out: doorways are open to the ceiling;
 * a cell holds one occupant, the tallest: a vase on a table is the vase (category and top).
 """
 
@@ -72,10 +72,15 @@ class TopDownLayers:
         tris = mesh.positions[mesh.faces].astype(np.float64)  # (F, 3, 3)
         ymin, ymax = tris[:, :, 1].min(axis=1), tris[:, :, 1].max(axis=1)
         floor_like = ymax <= navgrid.config.floor_max_height_m
-        keep = ~floor_like & (ymin < overhead_min_m)
+        face_instance = mesh.instance_ids[mesh.faces[:, 0]]
+        # Structure above the band (lintels, ceiling) is overhead; an object is overhead when
+        # all of it is (its top faces stay: a wardrobe's top is what its cells hold).
+        overhead = ymin >= overhead_min_m
+        low_objects = {o.instance_id for o in scene.objects if o.bbox_min[1] < overhead_min_m}
+        is_low_object = np.isin(face_instance, np.fromiter(low_objects, np.int64, len(low_objects)))
+        keep = ~floor_like & (~overhead | is_low_object)
         order = np.flatnonzero(keep)[np.argsort(ymax[keep], kind="stable")]
         category_of = scene.instance_to_category_ids()
-        face_instance = mesh.instance_ids[mesh.faces[:, 0]]
         top = np.zeros(navgrid.shape, np.float32)
         category = np.zeros(navgrid.shape, np.int32)
         scale = float(1 << _SUBPIXEL_BITS)
