@@ -90,8 +90,8 @@ class PerceptionNoiseConfig:
     goal_miss_rate: float = 0.0
     """Probability that one frame's category points of the episode's goal category are lost."""
     false_positive_rate: float = 0.0
-    """Probability per frame of one false-positive blob of a random goal category on a random
-    visible floor sample."""
+    """Probability per frame of a new false-positive spot of a random goal category on a
+    random visible floor sample; a spot is drawn again in every later frame that sees it."""
     false_positive_radius_cells: int = 2
     """Half-size of a false-positive blob (a square of ``2 r + 1`` cells)."""
 
@@ -334,27 +334,38 @@ def _apply_noise(
     goal_index: int,
     noise: PerceptionNoiseConfig,
     rng: np.random.Generator,
+    spots: list[tuple[int, int, int]],
 ) -> FrameProjection:
-    """Drop the goal category's evidence and/or add a false-positive blob (copies)."""
+    """Drop the goal category's evidence and/or add false-positive blobs (copies).
+
+    A false positive is a spot (global cell and category) made on a random visible floor
+    sample at ``false_positive_rate`` per frame and kept in ``spots`` for the episode: a
+    misclassified place stays misclassified each time it is seen again, so it can pass the
+    mapper's evidence rule as the learned segmenter's persistent errors do.
+    """
     categories = frame.categories
     present = set(frame.present_categories)
+    box = frame.box
     if noise.goal_miss_rate > 0 and goal_index in present and rng.random() < noise.goal_miss_rate:
         categories = categories.copy()
         categories[goal_index] = False
         present.discard(goal_index)
     if noise.false_positive_rate > 0 and rng.random() < noise.false_positive_rate:
-        visible = np.flatnonzero(((samples.rows > 0) & samples.floor).ravel())
+        visible = np.flatnonzero(samples.floor.ravel())
         if visible.size:
-            from_goals = [category_id(goal_category_name(k)) - 1 for k in range(6)]
-            c = int(rng.choice(from_goals))
             cell = int(samples.flat.ravel()[visible[rng.integers(visible.size)]])
-            bw = frame.box.shape[1]
-            ci, cj = divmod(cell, bw)
-            r = noise.false_positive_radius_cells
-            if categories is frame.categories:
-                categories = categories.copy()
-            categories[c, max(ci - r, 0) : ci + r + 1, max(cj - r, 0) : cj + r + 1] = True
-            present.add(c)
+            ci, cj = divmod(cell, box.shape[1])
+            goals = [category_id(goal_category_name(k)) - 1 for k in range(6)]
+            spots.append((box.i0 + ci, box.j0 + cj, int(rng.choice(goals))))
+    r = noise.false_positive_radius_cells
+    for gi, gj, c in spots:
+        li, lj = gi - box.i0, gj - box.j0
+        if not (0 <= li < box.shape[0] and 0 <= lj < box.shape[1] and frame.explored[li, lj]):
+            continue
+        if categories is frame.categories:
+            categories = categories.copy()
+        categories[c, max(li - r, 0) : li + r + 1, max(lj - r, 0) : lj + r + 1] = True
+        present.add(c)
     if categories is frame.categories:
         return frame
     return FrameProjection(
@@ -404,6 +415,7 @@ class MapLevelEnv(GlobalPolicyEnv):
         n = self.coverage.counts.shape[0]
         self._area_m2 = np.zeros((n, n), np.float64)
         self._changed: CellBox | None = None
+        self._false_spots: list[tuple[int, int, int]] = []
 
     def layers(self) -> TopDownLayers:
         """The current house's top-down layers (built once per house)."""
@@ -437,9 +449,12 @@ class MapLevelEnv(GlobalPolicyEnv):
         noise = self.map_config.noise
         if noise.enabled:
             goal_index = category_id(goal_category_name(task)) - 1
-            frame = _apply_noise(frame, samples, goal_index, noise, self.np_random)
+            frame = _apply_noise(
+                frame, samples, goal_index, noise, self.np_random, self._false_spots
+            )
         if self.agent.state.map_version == 0:  # a new episode: the map was reset
             self._area_m2.fill(0.0)
+            self._false_spots.clear()
         self.agent.observe_projection(frame, pose, task)
         self._changed = frame.box
 

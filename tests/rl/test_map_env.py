@@ -1,0 +1,256 @@
+"""MapLevelEnv: the rendering env's contract without frames; the sweep's visibility rules; its
+maps against rendered ones; ``--sim`` bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from fsenav.cli import main
+from fsenav.core.categories import EXPLORED_CHANNEL, OBSTACLE_CHANNEL, category_id, map_channel
+from fsenav.core.geometry import Pose2D
+from fsenav.mapping import FrameProjection, MapperConfig, SemanticMapper
+from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv, load_training_episodes
+from fsenav.rl.map_env import (
+    MapEnvConfig,
+    MapLevelEnv,
+    PerceptionNoiseConfig,
+    UnknownSimError,
+    camera_rays,
+    make_env,
+    sweep_frame,
+)
+from fsenav.rl.train import TrainConfig, TrainError, _check_resume
+from fsenav.sim.navigability import NavGrid
+from fsenav.sim.scene import Scene
+from fsenav.sim.top_down import TopDownLayers
+from fsenav.sim.toy_scenes import open_room, walled_room
+
+
+@pytest.fixture(scope="module")
+def map_env(debug_config: GlobalEnvConfig) -> Iterator[MapLevelEnv]:
+    env = MapLevelEnv(debug_config)
+    yield env
+    env.close()
+
+
+def _rollout(env: GlobalPolicyEnv, seed: int, steps: int) -> list[tuple]:
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    trace = []
+    for _ in range(steps):
+        action = int(rng.choice(np.flatnonzero(env.action_masks())))
+        obs, reward, term, trunc, info = env.step(action)
+        trace.append((action, reward, info["frames"], float(obs["map"].sum()), term, trunc))
+        if term or trunc:
+            obs, _ = env.reset()
+    return trace
+
+
+# --------------------------------------------------------------------------- the env contract
+
+
+def test_check_env_passes(debug_config: GlobalEnvConfig) -> None:
+    """gymnasium's env checker accepts the map-level env."""
+    env = MapLevelEnv(debug_config)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env, skip_render_check=True)
+    env.close()
+
+
+def test_same_seed_same_run(map_env: MapLevelEnv) -> None:
+    """Two runs from the same seed give identical actions, rewards, frames and maps."""
+    assert _rollout(map_env, 11, 6) == _rollout(map_env, 11, 6)
+
+
+def test_spaces_and_masks_are_the_rendering_envs(
+    map_env: MapLevelEnv, fse_env: GlobalPolicyEnv
+) -> None:
+    """Same observation and action spaces; the same observation keys, shapes and dtypes; masks
+    of the same layout (the candidates' validity, else action 0 alone, never all False)."""
+    assert map_env.observation_space == fse_env.observation_space
+    assert map_env.action_space == fse_env.action_space
+    obs_m, _ = map_env.reset(seed=5)
+    obs_r, _ = fse_env.reset(seed=5)
+    assert {k: (v.shape, v.dtype) for k, v in obs_m.items() if hasattr(v, "shape")} == {
+        k: (v.shape, v.dtype) for k, v in obs_r.items() if hasattr(v, "shape")
+    }
+    for _ in range(6):
+        mask = map_env.action_masks()
+        cands = map_env.agent.global_step_context().candidates
+        assert mask.dtype == np.bool_ and mask.shape == (4,) and mask.any()
+        expected = cands.mask if cands.mask.any() else np.array([True, False, False, False])
+        np.testing.assert_array_equal(mask, expected)
+        _, _, term, trunc, info = map_env.step(int(np.flatnonzero(mask)[0]))
+        assert 1 <= info["frames"] <= 25
+        assert set(info["reward_terms"]) == {"distance", "coverage", "time", "success"}
+        if term or trunc:
+            map_env.reset()
+
+
+def test_incremental_coverage_gives_the_full_maps_rewards(debug_config: GlobalEnvConfig) -> None:
+    """The coverage area kept per changed block gives exactly the rewards of summing the whole
+    explored channel every step (the rendering env's way)."""
+
+    class FullCoverage(MapLevelEnv):
+        def _coverage_gain(self) -> float:
+            return GlobalPolicyEnv._coverage_gain(self)
+
+    fast, full = MapLevelEnv(debug_config), FullCoverage(debug_config)
+    assert _rollout(fast, 2, 8) == _rollout(full, 2, 8)
+
+
+def test_goal_miss_noise_keeps_the_goal_off_the_map(debug_config: GlobalEnvConfig) -> None:
+    """goal_miss_rate 1: the goal category never reaches the map; false positives at rate 1
+    (a new spot every frame, kept for the episode) pass the 3-frame evidence rule within one
+    global step."""
+    miss = MapLevelEnv(debug_config, map_config=MapEnvConfig(noise=PerceptionNoiseConfig(1.0)))
+    miss.reset(seed=3)
+    goal = map_channel(miss.agent.state.category_id)
+    for _ in range(4):
+        _, _, term, trunc, _ = miss.step(0)
+        assert not miss.agent.mapper.global_map[goal].any()
+        if term or trunc:
+            break
+    fp = MapLevelEnv(debug_config, map_config=MapEnvConfig(noise=PerceptionNoiseConfig(0, 1.0)))
+    fp.reset(seed=3)
+    assert not fp.agent.mapper.global_map[2:18].any()  # one frame: below the evidence rule
+    fp.step(0)
+    assert fp.agent.mapper.global_map[2:18].any()
+
+
+# --------------------------------------------------------------------------- visibility rules
+
+FACING_X = -math.pi / 2
+"""World heading that faces +x (the map frame's x is then world x, its y world -z)."""
+
+
+def _sweep(scene: Scene, x_m: float, z_m: float) -> tuple[FrameProjection, SemanticMapper]:
+    """One sweep from world (x, z) facing +x, fused into a fresh 160x120-camera mapper."""
+    config = GlobalEnvConfig()
+    layers = TopDownLayers.from_scene(scene, NavGrid.from_scene(scene))
+    mapper = SemanticMapper(MapperConfig())
+    rays = camera_rays(
+        config.agent.processing_intrinsics, 160, 5.0, 0.025, config.sim.camera.min_depth_m, 5.0
+    )
+    pose = Pose2D(0.0, 0.0, 0.0)
+    frame, _ = sweep_frame(
+        layers, (x_m, z_m), FACING_X, pose, rays, mapper.global_grid, mapper.config.projection
+    )
+    mapper.fuse_projection(frame, pose)
+    return frame, mapper
+
+
+def _cells_ahead(mapper: SemanticMapper, channel: int, x0_m: float, x1_m: float) -> int:
+    """Cells of ``channel`` in the band ``x0 <= x < x1`` ahead, within 0.3 m of the centre line."""
+    grid = mapper.global_grid
+    i0, j0 = grid.xy_to_ij(x0_m, -0.3)
+    i1, j1 = grid.xy_to_ij(x1_m, 0.3)
+    return int(np.count_nonzero(mapper.global_map[channel, i0 : i1 + 1, j0:j1]))
+
+
+def test_a_wall_hides_what_is_behind_it() -> None:
+    """From 2 m before the inner wall of a walled room (doorway far to the side): the wall's
+    cells are obstacles, the floor before it is explored, nothing behind it is explored."""
+    scene = walled_room(size_x_m=6.0, size_z_m=4.0, wall_x_m=3.0, gap_z_m=(0.0, 0.8))
+    _, mapper = _sweep(scene, 1.0, 2.5)  # the wall's face is 2.0 m ahead
+    assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 1.95, 2.15) > 0
+    assert _cells_ahead(mapper, EXPLORED_CHANNEL, 1.5, 1.9) > 0
+    assert _cells_ahead(mapper, EXPLORED_CHANNEL, 2.3, 5.0) == 0
+    assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 2.3, 5.0) == 0
+
+
+def test_a_low_table_does_not_hide_the_wall_behind_it() -> None:
+    """A 0.4 m table 1.5 m ahead (seen: its category in the frame's evidence) does not hide the
+    far wall 4 m ahead (the camera, at 0.88 m, sees over it); a 2 m cabinet in its place does."""
+    low = open_room(4.5, 4.0, objects=(("dining_table", (2.0, 0.0, 1.5), (2.5, 0.4, 2.5)),))
+    frame, mapper = _sweep(low, 0.5, 2.0)  # far wall's face 4.0 m ahead
+    assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 3.95, 4.15) > 0
+    assert frame.present_categories == (category_id("dining_table") - 1,)
+    tall = open_room(4.5, 4.0, objects=(("cabinet", (2.0, 0.0, 1.5), (2.5, 2.0, 2.5)),))
+    _, mapper = _sweep(tall, 0.5, 2.0)
+    assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 1.5, 1.6) > 0
+    assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 3.95, 4.15) == 0
+
+
+def test_nothing_beyond_five_metres() -> None:
+    """In an 8 m room the far wall (7.5 m ahead) is not mapped, and no cell farther than the
+    5 m vision range (plus a cell) is explored."""
+    _, mapper = _sweep(open_room(8.0, 4.0), 0.5, 2.0)
+    assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 5.1, 8.0) == 0
+    ii, jj = np.nonzero(mapper.global_map[EXPLORED_CHANNEL])
+    grid = mapper.global_grid
+    x = grid.origin_x_m + (jj + 0.5) * grid.cell_m
+    y = grid.origin_y_m + (ii + 0.5) * grid.cell_m
+    assert ii.size > 1000 and float(np.hypot(x, y).max()) <= 5.0 + 0.05 * math.sqrt(2)
+
+
+# --------------------------------------------------------------------------- fidelity
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.count_nonzero(a & b) / max(np.count_nonzero(a | b), 1))
+
+
+def test_maps_match_the_rendered_ones_on_one_house(debug_config: GlobalEnvConfig) -> None:
+    """150 low-level steps of the rendering env's agent replayed in the map-level env (same
+    poses): explored IoU >= 0.9 and obstacle IoU >= 0.55 (measured: 0.97 and 0.67; the
+    obstacle band is one or two cells thick, so a cell's offset costs much of it)."""
+    episodes, loader = load_training_episodes(debug_config.episodes)
+    render = GlobalPolicyEnv(debug_config, episodes, loader)
+    sweep = MapLevelEnv(debug_config, episodes, loader)
+    obs_r, _ = render.sim.reset(seed=0, options={"episode_index": 0})
+    obs_m, _ = sweep.sim.reset(seed=0, options={"episode_index": 0})
+    render.agent.reset(seed=1)
+    sweep.agent.reset(seed=1)
+    render._perceive(obs_r)
+    sweep._perceive(obs_m)
+    for _ in range(150):
+        action = render.agent.decide()
+        sweep.agent.decide()
+        obs_r, _, term, trunc, _ = render.sim.step(action)
+        obs_m, *_ = sweep.sim.step(action)
+        render._perceive(obs_r)
+        sweep._perceive(obs_m)
+        if term or trunc:
+            break
+    a, b = render.agent.mapper.global_map, sweep.agent.mapper.global_map
+    assert _iou(a[EXPLORED_CHANNEL] > 0, b[EXPLORED_CHANNEL] > 0) >= 0.9
+    assert _iou(a[OBSTACLE_CHANNEL] > 0, b[OBSTACLE_CHANNEL] > 0) >= 0.55
+    render.close()
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+def test_unknown_sim_is_a_one_line_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--sim moon``: exit 2 and one line naming the choices; make_env refuses it too."""
+    assert main(["train", "--method", "fse", "--out", str(tmp_path), "--sim", "moon"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "expected one of: map, render" in err[0]
+    with pytest.raises(UnknownSimError, match="map, render"):
+        make_env(GlobalEnvConfig.preset("debug"), "moon")
+
+
+def test_resuming_a_run_of_the_other_world_is_refused(tmp_path: Path) -> None:
+    """A run saved with --sim render (or before --sim existed) cannot resume with --sim map."""
+    ck = tmp_path / "checkpoints"
+    ck.mkdir()
+    (ck / "latest.zip").write_bytes(b"")
+    (ck / "state.json").write_text(json.dumps({"frames_done": 0}))
+    saved = TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path)).to_json()
+    del saved["sim"]
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    with pytest.raises(TrainError, match="trained with --sim render, not 'map'"):
+        _check_resume(TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path), sim="map"))
+    assert _check_resume(TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path)))
