@@ -320,3 +320,26 @@ def test_unknown_cells_free_unless_configured() -> None:
     strict = _planner(grid, PlannerConfig(unknown_is_free=False))
     with pytest.raises(GoalUnreachableError):
         strict.plan(obstacle, goal, grid, pose, True, explored)
+
+
+def test_rebuild_every_steps_reuses_the_map_until_a_collision() -> None:
+    """rebuild_every_steps 3: a wall that appears after the first plan is ignored by the next
+    two plans (the agent still steps forward into it), the third rebuilds and turns away; a
+    collision makes the very next plan rebuild; the default (1) sees the wall at once."""
+    grid = GridSpec(41, CELL_M)
+    goal = _goal(41, [(20, 38)])
+    empty, wall = np.zeros((41, 41), dtype=bool), np.zeros((41, 41), dtype=bool)
+    wall[10:31, 24] = True  # 0.2 m ahead of the agent, across its way
+    pose = _pose_at(grid, 20, 20)
+    lazy = _planner(grid, PlannerConfig(rebuild_every_steps=3))
+    assert lazy.plan(empty, goal, grid, pose, True).action == Action.MOVE_FORWARD
+    assert lazy.plan(wall, goal, grid, pose, True).action == Action.MOVE_FORWARD
+    assert lazy.plan(wall, goal, grid, pose, True).action == Action.MOVE_FORWARD
+    assert lazy.plan(wall, goal, grid, pose, True).action != Action.MOVE_FORWARD
+    lazy = _planner(grid, PlannerConfig(rebuild_every_steps=3))
+    lazy.plan(empty, goal, grid, pose, True)
+    assert lazy.observe_step(pose, pose, Action.MOVE_FORWARD)
+    assert lazy.plan(wall, goal, grid, pose, True).action != Action.MOVE_FORWARD
+    eager = _planner(grid)
+    eager.plan(empty, goal, grid, pose, True)
+    assert eager.plan(wall, goal, grid, pose, True).action != Action.MOVE_FORWARD

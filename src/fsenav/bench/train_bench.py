@@ -6,12 +6,14 @@ global step ``n`` both draw the same integer ``u`` and take valid action number
 ``decisions`` global steps or until the episode ends; the final global maps are compared by
 intersection over union of the explored, obstacle and goal-category channels (median and 10th
 percentile over episodes; an episode whose goal channel is empty in both envs is left out of
-that channel's figures and counted).
+that channel's figures and counted). The maps then differ by perception and by the trajectories
+it leads to; ``pose_*`` figures replay instead the rendering env agent's own low-level actions
+in both (for ``decisions`` x 25 frames), so the poses are the same and only perception differs.
 
 Speed: env frames (low-level steps) per second of each env in a ``SubprocVecEnv`` of the same
 ``workers``, stepped with random valid actions for ``speed_decisions`` global steps per worker
-after one warm-up step (house generation and scene layers excluded), in one run, and their
-ratio.
+after one warm-up step, on ``speed_houses`` houses (house generation, scene upload and layers
+happen before the clock starts), in one run, and their ratio.
 """
 
 from __future__ import annotations
@@ -52,10 +54,16 @@ class TrainBenchConfig:
     """Global steps per fidelity episode (at most; fewer when it ends)."""
     workers: int = 2
     """``SubprocVecEnv`` workers of the speed run (as training uses)."""
-    speed_decisions: int = 12
+    speed_houses: int = 1
+    """Houses of the speed run: one, so that after the warm-up no house is generated, no scene
+    uploaded and no layer built while the clock runs (steady state, as in a long training run
+    that keeps its houses in the scene cache)."""
+    speed_decisions: int = 40
     """Global steps per worker of the speed run, per env."""
     seed: int = 0
     """Seed of the action choices."""
+    rebuild_every_steps: int = MapEnvConfig.rebuild_every_steps
+    """The map-level env's planner rebuild interval (:class:`MapEnvConfig`)."""
     world: str = "default"
     """House generator."""
 
@@ -76,40 +84,92 @@ def _replay(env: GlobalPolicyEnv, index: int, seed: int, decisions: int) -> NDAr
     return env.agent.mapper.global_map.copy()
 
 
-def fidelity(config: TrainBenchConfig, env_config: GlobalEnvConfig) -> dict[str, Any]:
-    """IoU figures of the final maps (module docstring)."""
-    episodes, loader = load_training_episodes(env_config.episodes)
-    render = GlobalPolicyEnv(env_config, episodes, loader)
-    sweep = MapLevelEnv(env_config, episodes, loader, MapEnvConfig())
-    scores: dict[str, list[float]] = {"explored": [], "obstacle": [], "goal": []}
-    try:
-        for k, episode in enumerate(episodes):
-            a = _replay(render, k, config.seed, config.decisions)
-            b = _replay(sweep, k, config.seed, config.decisions)
-            goal = map_channel(category_id(goal_category_name(episode.goal_task_id)))
-            for name, ch in (("explored", EXPLORED_CHANNEL), ("obstacle", OBSTACLE_CHANNEL)):
-                value = _iou(a[ch] > 0, b[ch] > 0)
-                scores[name].append(1.0 if value is None else value)
-            value = _iou(a[goal] > 0, b[goal] > 0)
-            if value is not None:
-                scores["goal"].append(value)
-    finally:
-        render.close()
-        sweep.close()
-    out: dict[str, Any] = {"fidelity_episodes": len(episodes)}
+def _replay_poses(
+    render: GlobalPolicyEnv, sweep: MapLevelEnv, index: int, seed: int, frames: int
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Both agents' maps after the same ``frames`` low-level actions, those of the rendering
+    env's agent (its goals sampled at random): the same poses, so only perception differs."""
+    obs_r, _ = render.sim.reset(seed=seed, options={"episode_index": index})
+    obs_m, _ = sweep.sim.reset(seed=seed, options={"episode_index": index})
+    render.agent.reset(seed=seed)
+    sweep.agent.reset(seed=seed)
+    render._perceive(obs_r)
+    sweep._perceive(obs_m)
+    for _ in range(frames):
+        action = render.agent.decide()
+        sweep.agent.decide()
+        obs_r, _, terminated, truncated, _ = render.sim.step(action)
+        obs_m, *_ = sweep.sim.step(action)
+        render._perceive(obs_r)
+        sweep._perceive(obs_m)
+        if terminated or truncated:
+            break
+    return render.agent.mapper.global_map.copy(), sweep.agent.mapper.global_map.copy()
+
+
+def _channel_ious(
+    a: NDArray[np.float32], b: NDArray[np.float32], goal: int, scores: dict[str, list[float]]
+) -> None:
+    for name, ch in (("explored", EXPLORED_CHANNEL), ("obstacle", OBSTACLE_CHANNEL)):
+        value = _iou(a[ch] > 0, b[ch] > 0)
+        scores[name].append(1.0 if value is None else value)
+    value = _iou(a[goal] > 0, b[goal] > 0)
+    if value is not None:
+        scores["goal"].append(value)
+
+
+def _summary(prefix: str, scores: dict[str, list[float]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
     for name, values in scores.items():
         arr = np.asarray(values, np.float64)
-        out[f"iou_{name}_median"] = float(np.median(arr)) if arr.size else float("nan")
-        out[f"iou_{name}_p10"] = float(np.percentile(arr, 10)) if arr.size else float("nan")
-    out["iou_goal_episodes"] = len(scores["goal"])
+        out[f"{prefix}iou_{name}_median"] = float(np.median(arr)) if arr.size else float("nan")
+        out[f"{prefix}iou_{name}_p10"] = float(np.percentile(arr, 10)) if arr.size else float("nan")
+    out[f"{prefix}iou_goal_episodes"] = len(scores["goal"])
     return out
 
 
+def fidelity(config: TrainBenchConfig, env_config: GlobalEnvConfig) -> dict[str, Any]:
+    """IoU figures of the final maps (module docstring): ``iou_*`` for the same global action
+    choices (each env's own trajectory), ``pose_iou_*`` for the same low-level actions (the
+    same poses: the sweep's perception alone)."""
+    episodes, loader = load_training_episodes(env_config.episodes)
+    render = GlobalPolicyEnv(env_config, episodes, loader)
+    sweep = MapLevelEnv(env_config, episodes, loader, _map_config(config))
+    actions: dict[str, list[float]] = {"explored": [], "obstacle": [], "goal": []}
+    poses: dict[str, list[float]] = {"explored": [], "obstacle": [], "goal": []}
+    frames = config.decisions * env_config.global_step_interval
+    try:
+        for k, episode in enumerate(episodes):
+            goal = map_channel(category_id(goal_category_name(episode.goal_task_id)))
+            a = _replay(render, k, config.seed, config.decisions)
+            b = _replay(sweep, k, config.seed, config.decisions)
+            _channel_ious(a, b, goal, actions)
+            _channel_ious(*_replay_poses(render, sweep, k, config.seed, frames), goal, poses)
+    finally:
+        render.close()
+        sweep.close()
+    return {
+        "fidelity_episodes": len(episodes),
+        **_summary("", actions),
+        **_summary("pose_", poses),
+    }
+
+
+def _map_config(config: TrainBenchConfig) -> MapEnvConfig:
+    return MapEnvConfig(rebuild_every_steps=config.rebuild_every_steps)
+
+
 def frames_per_second(
-    env_config: GlobalEnvConfig, sim: str, workers: int, decisions: int, seed: int
+    env_config: GlobalEnvConfig,
+    sim: str,
+    workers: int,
+    decisions: int,
+    seed: int,
+    map_config: MapEnvConfig | None = None,
 ) -> float:
     """Env frames/s of ``workers`` ``SubprocVecEnv`` workers of world ``sim``."""
-    venv = SubprocVecEnv([partial(make_env, env_config, sim) for _ in range(workers)])
+    make = partial(make_env, env_config, sim, map_config=map_config)
+    venv = SubprocVecEnv([make for _ in range(workers)])
     try:
         venv.seed(seed)
         venv.reset()
@@ -144,11 +204,22 @@ def run_train_benchmark(config: TrainBenchConfig) -> dict[str, Any]:
     )
     result: dict[str, Any] = {"preset": config.preset, "split": config.split}
     result.update(fidelity(config, env_config))
+    speed_config = replace(
+        env_config, episodes=replace(env_config.episodes, num_scenes=config.speed_houses)
+    )
     fps = {
-        sim: frames_per_second(env_config, sim, config.workers, config.speed_decisions, config.seed)
+        sim: frames_per_second(
+            speed_config,
+            sim,
+            config.workers,
+            config.speed_decisions,
+            config.seed,
+            _map_config(config),
+        )
         for sim in ("render", "map")
     }
     result["workers"] = config.workers
+    result["rebuild_every_steps"] = config.rebuild_every_steps
     result["render_frames_per_s"] = fps["render"]
     result["map_frames_per_s"] = fps["map"]
     result["speedup"] = fps["map"] / fps["render"]

@@ -69,8 +69,13 @@ def register(sub: SubParsers) -> None:
     )
     add_field(train, "--decisions", TrainBenchConfig, "decisions", type=positive_int)
     add_field(train, "--workers", TrainBenchConfig, "workers", type=positive_int)
+    add_field(train, "--speed-houses", TrainBenchConfig, "speed_houses", type=positive_int)
     add_field(train, "--speed-decisions", TrainBenchConfig, "speed_decisions", type=positive_int)
     add_field(train, "--seed", TrainBenchConfig, "seed", type=int)
+    add_field(
+        train, "--rebuild-every", TrainBenchConfig, "rebuild_every_steps", type=positive_int,
+        help="the map-level env's planner rebuilds its traversable map every N plans",
+    )  # fmt: skip
     add_world_argument(train, "house generator", config_default(TrainBenchConfig, "world"))
     train.add_argument("--json", action="store_true", help="print one JSON object")
     train.set_defaults(func=_bench_train)
@@ -130,8 +135,10 @@ def _bench_train(args: argparse.Namespace) -> int:
         episodes_per_house=args.episodes_per_house,
         decisions=args.decisions,
         workers=args.workers,
+        speed_houses=args.speed_houses,
         speed_decisions=args.speed_decisions,
         seed=args.seed,
+        rebuild_every_steps=args.rebuild_every,
         world=args.world,
     )
     _print(run_train_benchmark(config), args.json)

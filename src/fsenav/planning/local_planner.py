@@ -103,6 +103,12 @@ class PlannerConfig:
     """Assumed path detour over the straight line when sizing a first crop."""
     cache_entries: int = 4
     """Distance fields kept for reuse."""
+    rebuild_every_steps: int = 1
+    """Plans between two rebuilds of the traversable map (1: every plan, the agent's way). More
+    lets a plan reuse the last map, and so its cached distance field, while the goal and the
+    local window are unchanged, no collision was recorded and the agent's cell is traversable
+    in it: obstacles seen since are ignored until the next rebuild. The map-level training env
+    may use it to trade trajectory fidelity for speed."""
 
     def __post_init__(self) -> None:
         if self.turn_threshold_deg < 0.5 * self.turn_angle_deg:
@@ -112,6 +118,8 @@ class PlannerConfig:
             )
         if self.recovery_after_collisions < 1:
             raise ValueError("recovery_after_collisions must be at least 1")
+        if self.rebuild_every_steps < 1:
+            raise ValueError("rebuild_every_steps must be at least 1")
 
 
 @dataclass(frozen=True)
@@ -268,6 +276,8 @@ class LocalPlanner:
         self._recovery = _Recovery()
         self._goal_memo: tuple[bytes, int, BoolArray] | None = None
         self._last: _Maps | None = None
+        self._reuse_key: tuple[bytes, GridSpec] | None = None
+        self._reuse_age = 0
 
     @property
     def cache(self) -> DistanceFieldCache:
@@ -289,6 +299,7 @@ class LocalPlanner:
         self._cache.clear()
         self._goal_memo = None
         self._last = None
+        self._reuse_key = None
 
     def _require_grid(self) -> GridSpec:
         if self._global_grid is None:
@@ -332,8 +343,7 @@ class LocalPlanner:
             raise AgentOutsideMapError(f"pose {pose} lies outside the local grid {local_grid}")
         if not goal.any():
             raise EmptyGoalError("the goal mask is empty")
-        maps = self._build_maps(obstacle, goal, local_grid, agent_ij, explored)
-        self._last = maps
+        maps = self._maps_for(obstacle, goal, local_grid, agent_ij, explored)
         dist = self._cache.field_near(
             maps.traversable, maps.goal, local_grid.cell_m, agent_ij, self._read_radius(local_grid)
         )
@@ -348,6 +358,32 @@ class LocalPlanner:
         else:
             action = self._next_action(stg_ij, agent_ij, pose, local_grid, maps.traversable, dist)
         return PlanStep(action, stg_ij, distance_m, reached, agent_ij)
+
+    def _maps_for(
+        self,
+        obstacle: BoolArray,
+        goal: BoolArray,
+        local_grid: GridSpec,
+        agent_ij: tuple[int, int],
+        explored: BoolArray | None,
+    ) -> _Maps:
+        """The last plan's maps when ``rebuild_every_steps`` lets them be reused, else new."""
+        every = self.config.rebuild_every_steps
+        if every > 1:
+            key = (mask_digest(goal), local_grid)
+            last = self._last
+            if (
+                last is not None
+                and key == self._reuse_key
+                and self._reuse_age + 1 < every
+                and bool(last.traversable[agent_ij])
+            ):
+                self._reuse_age += 1
+                return last
+            self._reuse_key, self._reuse_age = key, 0
+        maps = self._build_maps(obstacle, goal, local_grid, agent_ij, explored)
+        self._last = maps
+        return maps
 
     def _check_plan_inputs(
         self,
@@ -539,6 +575,7 @@ class LocalPlanner:
             self._consecutive_collisions = 0
             return False
         self._consecutive_collisions += 1
+        self._reuse_key = None  # the next plan rebuilds its map with the new blocked cells
         growth = min(self._consecutive_collisions - 1, self.config.max_collision_growth)
         self._mark_blocked(pose, growth, global_grid)
         if self._consecutive_collisions % self.config.recovery_after_collisions == 0:

@@ -4,8 +4,9 @@
 :class:`~fsenav.agent.NavAgent` (ground-truth segmentation) whose goal selector is an
 :class:`ActionGoalSelector`: it answers the agent's request for a long-term goal with the goal of
 the policy's action; the agent's mapper, frontier map and local planner do the rest.
-:func:`make_global_env` builds one from a picklable :class:`GlobalEnvConfig`, which is what
-``SubprocVecEnv`` workers call.
+:func:`make_global_env` builds one from a picklable :class:`GlobalEnvConfig`;
+:func:`fsenav.rl.map_env.make_env` (what training's ``SubprocVecEnv`` workers call) builds it or
+the map-level env that shares its contract.
 """
 
 from __future__ import annotations
@@ -389,7 +390,7 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
 def make_global_env(
     config: GlobalEnvConfig, episodes_dir: Path | str | None = None
 ) -> GlobalPolicyEnv:
-    """A :class:`GlobalPolicyEnv` (what ``SubprocVecEnv`` workers call; sets 1 torch thread).
+    """A :class:`GlobalPolicyEnv` (sets 1 torch thread, as a ``SubprocVecEnv`` worker should).
 
     Args:
         config: the env settings.

@@ -67,6 +67,7 @@ from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
 from fsenav.core.grid import GridSpec
 from fsenav.core.observations import CameraConfig
 from fsenav.mapping.projection import CellBox, FrameProjection, ProjectionConfig, vision_box
+from fsenav.planning import LocalPlanner
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.sim.episodes import ObjectNavEpisode
 from fsenav.sim.navigability import NavGrid
@@ -113,6 +114,11 @@ class MapEnvConfig:
     """Rays per frame; None = one per image column of the camera (its width)."""
     step_cells: float = 0.5
     """Ray sampling step along the ground, in map cells."""
+    rebuild_every_steps: int = 5
+    """The agent's planner rebuilds its traversable map every this many plans
+    (:attr:`fsenav.planning.PlannerConfig.rebuild_every_steps`; 1: every plan, as in the
+    rendering env). 5 cuts the planner's time per frame ~4x (Fast Marching was the largest
+    cost once frames were gone) at no measured loss of map IoU (``fsenav bench train``)."""
     noise: PerceptionNoiseConfig = field(default_factory=PerceptionNoiseConfig)
     """Optional segmentation errors."""
 
@@ -412,6 +418,12 @@ class MapLevelEnv(GlobalPolicyEnv):
             mapper.max_depth_m,
         )
         self._layers: dict[str, TopDownLayers] = {}
+        if self.map_config.rebuild_every_steps != self.config.agent.planner.rebuild_every_steps:
+            planner = replace(
+                self.config.agent.planner, rebuild_every_steps=self.map_config.rebuild_every_steps
+            )
+            self.agent.planner = LocalPlanner(planner)
+            self.agent.reset()
         n = self.coverage.counts.shape[0]
         self._area_m2 = np.zeros((n, n), np.float64)
         self._changed: CellBox | None = None
