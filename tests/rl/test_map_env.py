@@ -242,8 +242,11 @@ def test_unknown_sim_is_a_one_line_error(
         make_env(GlobalEnvConfig.preset("debug"), "moon")
 
 
-def test_resuming_a_run_of_the_other_world_is_refused(tmp_path: Path) -> None:
-    """A run saved with --sim render (or before --sim existed) cannot resume with --sim map."""
+def test_resuming_a_run_of_the_other_world_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run saved with --sim render (or before --sim existed) cannot resume with --sim map:
+    TrainError, and from the CLI exit 2 with one line naming the saved world."""
     ck = tmp_path / "checkpoints"
     ck.mkdir()
     (ck / "latest.zip").write_bytes(b"")
@@ -254,3 +257,7 @@ def test_resuming_a_run_of_the_other_world_is_refused(tmp_path: Path) -> None:
     with pytest.raises(TrainError, match="trained with --sim render, not 'map'"):
         _check_resume(TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path), sim="map"))
     assert _check_resume(TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path)))
+    args = ["train", "--method", "fse", "--preset", "debug", "--out", str(tmp_path)]
+    assert main([*args, "--resume", "--sim", "map"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "resume with --sim render" in err[0]

@@ -1,16 +1,19 @@
 """The map-level training env: :class:`GlobalPolicyEnv` without rendering (2-D visibility sweep).
 
 Design (chosen by measurement, ``fsenav bench train``). A profile of the rendering env (cpu
-preset, 160x120 frames, 400 low-level steps under cProfile) puts the time per low-level step
-at: local planner 36 % (Fast Marching 22 %, traversable map and collision window 14 %),
-rendering 16 %, the mapper's projection 13 %, the smooth-coverage reward 10 % (the explored
-area of the whole global map every step), the target check 7 %, and the global step's
-frontiers and observation 11 %. Replacing only the renderer by a 2.5-D ray caster (design
-"a": depth + semantic frames for the unchanged mapper) removes at most the 16 %; replacing
-frame + projection by a sweep written straight into the map removes ~29 % and keeps every
-rule downstream of the map (frontiers, masks, planner, collisions, reward) literally the same
-code. That is what :class:`MapLevelEnv` does; the planner and global-step costs are left as
-they are (the measured speed-up, and what stands between it and more, is in BENCHMARKS.md).
+preset, 160x120 frames, 400 low-level steps under cProfile, one process) puts its time per
+low-level step at: local planner 36 % (Fast Marching 22 %, traversable map and collision
+window 14 %), rendering 16 %, the mapper's projection 13 %, the smooth-coverage reward 10 % (the
+explored area of the whole global map, every step), the target check 7 %, the global step's
+frontiers and observation 11 %. A ray-cast renderer for the unchanged mapper (design "a")
+could remove at most the 16 %; a sweep written straight into the map (design "b", this
+module) removes frame and projection (29 %) and keeps every rule downstream of the map
+(frontiers, masks, planner, collisions, reward) literally the same code. On top of it the
+env keeps the coverage reward's explored area per changed block (the same rewards, 10 % less)
+and lets the planner rebuild its traversable map every :attr:`MapEnvConfig.rebuild_every_steps`
+plans (the planner's time ~4x smaller). What remains per frame is the sweep itself (numpy,
+~3 ms on 160 rays x 200 samples), the remaining Fast Marching and the global step's frontier
+and observation work, shared with the rendering env; figures in BENCHMARKS.md.
 
 One low-level step, per image column of the camera (``W`` rays on the ground plane through
 the camera, at the column's angle), sampled every half map cell out to the vision range:
@@ -36,12 +39,23 @@ the camera, at the column's angle), sampled every half map cell out to the visio
 Motion, collisions, episodes, metrics, reward and episode ends are the rendering env's own:
 the simulator (:class:`~fsenav.sim.env.ObjectNavEnv`) runs with a renderer that draws
 nothing (:class:`BlankRenderer`), and :class:`MapLevelEnv` overrides only how an observation
-reaches the agent. Simplifications against rendered frames: the layers' (occupants are solid
-prisms from the floor, overhead geometry left out, one occupant per cell), pixel rows counted
-as a continuous span (no pixel quantisation), ground-truth segmentation only. Optional
-perception noise (:class:`PerceptionNoiseConfig`, off by default; its rates are to be measured
-from the learned segmenter on the tune split, not yet done) drops goal-category evidence and
-adds false-positive category blobs.
+reaches the agent (and, by default, how often its planner rebuilds its map). Simplifications
+against rendered frames, each one a difference in the maps:
+
+* the layers' (:mod:`fsenav.sim.top_down`): occupants are solid prisms from the floor to
+  their top (no floor seen under tables or between chair legs, open shelves and foliage are
+  closed boxes: the largest loss of obstacle cells), overhead structure left out, one
+  occupant per cell;
+* rays are sampled every half cell (points land within 2.5 cm of the sample that entered a
+  cell, moved on by :func:`sweep_frame`'s ``surface_shift_m``), and the two grids (house cells,
+  map cells) are not aligned: a thin wall's obstacle band differs by about a cell, which
+  costs a band one or two cells thick much of its IoU;
+* ground-truth segmentation only; the planner ignores obstacles seen in the last
+  ``rebuild_every_steps - 1`` plans unless it collides.
+
+Optional perception noise (:class:`PerceptionNoiseConfig`, off by default; its rates are to be
+measured from the learned segmenter on the tune split, not yet done) drops goal-category
+evidence and adds persistent false-positive spots.
 """
 
 from __future__ import annotations
