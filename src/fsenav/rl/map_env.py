@@ -471,6 +471,9 @@ class MapLevelEnv(GlobalPolicyEnv):
             self._projection,
             self.config.mapper.num_categories,
         )
+        if self.agent.state.map_version == 0:  # a new episode: the map was reset
+            self._area_m2.fill(0.0)
+            self._false_spots.clear()
         task = int(np.asarray(obs["objectgoal"]).reshape(-1)[0])
         noise = self.map_config.noise
         if noise.enabled:
@@ -478,9 +481,6 @@ class MapLevelEnv(GlobalPolicyEnv):
             frame = _apply_noise(
                 frame, samples, goal_index, noise, self.np_random, self._false_spots
             )
-        if self.agent.state.map_version == 0:  # a new episode: the map was reset
-            self._area_m2.fill(0.0)
-            self._false_spots.clear()
         self.agent.observe_projection(frame, pose, task)
         self._changed = frame.box
 
