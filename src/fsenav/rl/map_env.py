@@ -1,0 +1,531 @@
+"""The map-level training env: :class:`GlobalPolicyEnv` without rendering (2-D visibility sweep).
+
+Design (chosen by measurement, ``fsenav bench train``). A profile of the rendering env (cpu
+preset, 160x120 frames, 400 low-level steps under cProfile, one process) puts its time per
+low-level step at: local planner 36 % (Fast Marching 22 %, traversable map and collision
+window 14 %), rendering 16 %, the mapper's projection 13 %, the smooth-coverage reward 10 % (the
+explored area of the whole global map, every step), the target check 7 %, the global step's
+frontiers and observation 11 %. A ray-cast renderer for the unchanged mapper (design "a")
+could remove at most the 16 %; a sweep written straight into the map (design "b", this
+module) removes frame and projection (29 %) and keeps every rule downstream of the map
+(frontiers, masks, planner, collisions, reward) literally the same code. On top of it the
+env keeps the coverage reward's explored area per changed block (the same rewards, 10 % less)
+and lets the planner rebuild its traversable map every :attr:`MapEnvConfig.rebuild_every_steps`
+plans (the planner's time ~4x smaller). What remains per frame is the sweep itself (numpy,
+~3 ms on 160 rays x 200 samples), the remaining Fast Marching and the global step's frontier
+and observation work, shared with the rendering env; figures in BENCHMARKS.md.
+
+One low-level step, per image column of the camera (``W`` rays on the ground plane through
+the camera, at the column's angle), sampled every half map cell out to the vision range:
+
+* each sample reads the house's :class:`~fsenav.sim.top_down.TopDownLayers` cell: the top of
+  its occupant ``T`` (0 for floor) and its category;
+* a pixel row of upward slope ``s`` (height ``h + s t`` at ground range ``t``) ends at the
+  first sample with ``h + s t <= T``; with the running horizon ``H`` (the largest
+  ``(T - h) / t`` so far, starting at the frustum's lower edge) the rows ending at a sample
+  are those with ``H < s <= min((T - h) / t, upper edge)``: the image rows of that span;
+  rows above every occluder end on the ceiling (over the house's floor) instead;
+* a sample's points have heights ``h + H t .. h + min(...) t``: in the obstacle band they
+  count as obstacle points, anything counts as explored points, an object's as category points
+  (ground truth scores 1), each weighted by its rows, binned on the mapper's cells and
+  thresholded by the mapper's ``*_min_points``; samples nearer than the depth sensor's minimum
+  (``z < min_depth_m``) occlude but add no points, as the clipped depth does;
+* the view wedge: per column, every sample up to its farthest floor return (points below the
+  obstacle band) is explored, as :func:`fsenav.mapping.projection.view_wedge_cells` does;
+* the result is a :class:`~fsenav.mapping.projection.FrameProjection` that
+  :meth:`fsenav.agent.NavAgent.observe_projection` fuses with the mapper's rules (max over
+  time, the category evidence rule of ``category_min_frames``).
+
+Motion, collisions, episodes, metrics, reward and episode ends are the rendering env's own:
+the simulator (:class:`~fsenav.sim.env.ObjectNavEnv`) runs with a renderer that draws
+nothing (:class:`BlankRenderer`), and :class:`MapLevelEnv` overrides only how an observation
+reaches the agent (and, by default, how often its planner rebuilds its map). Simplifications
+against rendered frames, each one a difference in the maps:
+
+* the layers' (:mod:`fsenav.sim.top_down`): occupants are solid prisms from the floor to
+  their top (no floor seen under tables or between chair legs, open shelves and foliage are
+  closed boxes: the largest loss of obstacle cells), overhead structure left out, one
+  occupant per cell;
+* rays are sampled every half cell (points land within 2.5 cm of the sample that entered a
+  cell, moved on by :func:`sweep_frame`'s ``surface_shift_m``), and the two grids (house cells,
+  map cells) are not aligned: a thin wall's obstacle band differs by about a cell, which
+  costs a band one or two cells thick much of its IoU;
+* ground-truth segmentation only; the planner ignores obstacles seen in the last
+  ``rebuild_every_steps - 1`` plans unless it collides.
+
+Optional perception noise (:class:`PerceptionNoiseConfig`, off by default; its rates are to be
+measured from the learned segmenter on the tune split, not yet done) drops goal-category
+evidence and adds persistent false-positive spots.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from fsenav.core.categories import (
+    EXPLORED_CHANNEL,
+    NUM_CATEGORIES,
+    category_id,
+    goal_category_name,
+)
+from fsenav.core.errors import FsenavError
+from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
+from fsenav.core.grid import GridSpec
+from fsenav.core.observations import CameraConfig
+from fsenav.mapping.projection import CellBox, FrameProjection, ProjectionConfig, vision_box
+from fsenav.planning import LocalPlanner
+from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
+from fsenav.sim.episodes import ObjectNavEpisode
+from fsenav.sim.navigability import NavGrid
+from fsenav.sim.renderer import RenderedFrame
+from fsenav.sim.scene import Scene
+from fsenav.sim.top_down import TopDownLayers
+
+SimKind = Literal["map", "render"]
+SIM_KINDS: tuple[SimKind, ...] = ("map", "render")
+"""The training worlds of ``fsenav train --sim``: ``map`` (this module) or ``render``."""
+
+
+class UnknownSimError(FsenavError, ValueError):
+    """A training world name that is not one of :data:`SIM_KINDS`."""
+
+
+@dataclass(frozen=True)
+class PerceptionNoiseConfig:
+    """Segmentation errors of the map-level env (defaults: none; rates not measured yet)."""
+
+    goal_miss_rate: float = 0.0
+    """Probability that one frame's category points of the episode's goal category are lost."""
+    false_positive_rate: float = 0.0
+    """Probability per frame of a new false-positive spot of a random goal category on a
+    random visible floor sample; a spot is drawn again in every later frame that sees it."""
+    false_positive_radius_cells: int = 2
+    """Half-size of a false-positive blob (a square of ``2 r + 1`` cells)."""
+
+    def __post_init__(self) -> None:
+        for name in ("goal_miss_rate", "false_positive_rate"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise FsenavError(f"PerceptionNoiseConfig.{name} must lie in [0, 1]")
+
+    @property
+    def enabled(self) -> bool:
+        return self.goal_miss_rate > 0.0 or self.false_positive_rate > 0.0
+
+
+@dataclass(frozen=True)
+class MapEnvConfig:
+    """Settings of the sweep (the env's other settings are its :class:`GlobalEnvConfig`)."""
+
+    columns: int | None = None
+    """Rays per frame; None = one per image column of the camera (its width)."""
+    step_cells: float = 0.5
+    """Ray sampling step along the ground, in map cells."""
+    rebuild_every_steps: int = 5
+    """The agent's planner rebuilds its traversable map every this many plans
+    (:attr:`fsenav.planning.PlannerConfig.rebuild_every_steps`; 1: every plan, as in the
+    rendering env). 5 cuts the planner's time per frame ~4x (Fast Marching was the largest
+    cost once frames were gone) at no measured loss of map IoU (``fsenav bench train``)."""
+    noise: PerceptionNoiseConfig = field(default_factory=PerceptionNoiseConfig)
+    """Optional segmentation errors."""
+
+
+class BlankRenderer:
+    """A :class:`~fsenav.sim.env.FrameRenderer` that draws nothing (all-zero frames).
+
+    The map-level env never reads the frames; the simulator still returns them, at the
+    camera's size, so its observation space and checks hold.
+    """
+
+    def __init__(self, camera: CameraConfig) -> None:
+        h, w = camera.height_px, camera.width_px
+        self._frame = RenderedFrame(
+            rgb=np.zeros((h, w, 3), np.uint8),
+            depth_m=np.zeros((h, w), np.float32),
+            instance_id=np.zeros((h, w), np.int32),
+        )
+        for arr in (self._frame.rgb, self._frame.depth_m, self._frame.instance_id):
+            arr.flags.writeable = False
+
+    def load_scene(self, scene: Scene) -> None:
+        """Nothing to upload."""
+
+    def render(
+        self, position_xyz: tuple[float, float, float] | NDArray[np.floating], heading_rad: float
+    ) -> RenderedFrame:
+        return self._frame
+
+
+@dataclass(frozen=True, eq=False)
+class _Rays:
+    """Per-column ray constants of one camera (see :func:`sweep_frame`)."""
+
+    angle_rad: NDArray[np.float64]
+    """(W,) ray angle left of the heading."""
+    rows_per_slope: NDArray[np.float64]
+    """(W,) pixel rows per unit of upward slope ``dh / dt``."""
+    column_weight: float
+    """Image columns one ray stands for."""
+    centre_row: float
+    """``cy``: the principal point's row."""
+    height_px: int
+    """Pixel rows of the image."""
+    half_slope: NDArray[np.float64]
+    """(W,) the frustum's upper (and minus its lower) edge, as a slope ``dh / dt``."""
+    range_m: NDArray[np.float64]
+    """(K,) ground range of the samples (every half cell)."""
+    valid: NDArray[np.bool_]
+    """(W, K) samples whose depth ``z`` lies in the sensor's range (and within the vision
+    range): nearer ones occlude but give no points, as the clipped depth does."""
+
+
+def camera_rays(
+    intrinsics: CameraIntrinsics,
+    columns: int,
+    vision_range_m: float,
+    step_m: float,
+    min_depth_m: float,
+    max_depth_m: float,
+) -> _Rays:
+    """Ray constants for ``columns`` rays spread evenly over the image's columns."""
+    u = (np.arange(columns) + 0.5) * (intrinsics.width_px / columns) - intrinsics.cx_px
+    u_slope = u / intrinsics.fx_px
+    norm = np.hypot(1.0, u_slope)
+    half = (0.5 * intrinsics.height_px) / intrinsics.fy_px
+    steps = math.ceil(vision_range_m / step_m)
+    t = ((np.arange(steps) + 0.5) * step_m).astype(np.float64)
+    depth = t[None, :] / norm[:, None]
+    valid = (depth >= min_depth_m) & (depth < max_depth_m) & (t[None, :] <= vision_range_m)
+    return _Rays(
+        angle_rad=np.arctan2(-u_slope, 1.0),
+        rows_per_slope=intrinsics.fy_px * norm,
+        column_weight=intrinsics.width_px / columns,
+        centre_row=float(intrinsics.cy_px),
+        height_px=intrinsics.height_px,
+        half_slope=half / norm,
+        range_m=t,
+        valid=valid,
+    )
+
+
+def _pixel_rows(
+    rays: _Rays, low: NDArray[np.float64], high: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Pixel rows (times the rays' column weight) whose upward slope lies in ``(low, high]``.
+
+    Row ``v`` of a column has slope ``-(v + 0.5 - cy) / R`` (``R`` rows per unit slope); the
+    rows above ``low`` are those with ``v < cy - 0.5 - low R``.
+    """
+    r = rays.rows_per_slope[:, None]
+    top = rays.centre_row - 0.5
+    n = rays.height_px
+
+    def below(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.clip(np.ceil(x), 0, n)
+
+    rows = below(top - low * r) - below(top - high * r)
+    return np.maximum(rows, 0.0) * rays.column_weight
+
+
+def _bin(
+    flat: NDArray[np.int64], weights: NDArray[np.float64], box: CellBox, min_points: int
+) -> NDArray[np.bool_]:
+    bh, bw = box.shape
+    counts = np.bincount(flat, weights=weights, minlength=bh * bw)
+    return (counts >= min_points - 1e-9).reshape(bh, bw)
+
+
+def sweep_frame(
+    layers: TopDownLayers,
+    start_xz_m: tuple[float, float],
+    start_heading_rad: float,
+    pose: Pose2D,
+    rays: _Rays,
+    grid: GridSpec,
+    projection: ProjectionConfig,
+    num_categories: int = NUM_CATEGORIES,
+    surface_shift_m: float = 0.025,
+) -> tuple[FrameProjection, _SweepSamples]:
+    """One frame's per-cell evidence from the house's top-down layers (module docstring).
+
+    Args:
+        layers: the house's layers (world frame; their border cells are empty, as the
+            NavGrid's padding makes them).
+        start_xz_m: world ``(x, z)`` of the episode's start (the map frame's origin).
+        start_heading_rad: world heading of the start (the map frame's ``x`` axis).
+        pose: the agent's map-frame pose.
+        rays: the camera's rays (:func:`camera_rays`).
+        grid: the mapper's global grid.
+        projection: the mapper's per-frame rules.
+        num_categories: category channels ``C``.
+        surface_shift_m: how much further along the ray an occupant's points are binned than
+            the sample that entered its cell (half a 5 cm cell: the rasteriser marks a cell
+            whose centre lies within half a cell of a surface, so an occupant's first cell
+            starts up to a cell before the surface the rendered points lie on).
+
+    Returns:
+        The evidence, and the samples (for perception noise).
+    """
+    h = projection.camera_height_m
+    phi = pose.yaw_rad + rays.angle_rad  # (W,) map-frame ray angles
+    cos_p, sin_p = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    t = rays.range_m[None, :]  # (1, K)
+    # World cell of each sample: world = start + R(map), affine in t along each ray.
+    c, s = math.cos(start_heading_rad), math.sin(start_heading_rad)
+    inv = 1.0 / layers.cell_m
+    wx0 = start_xz_m[0] - c * pose.y_m - s * pose.x_m
+    wz0 = start_xz_m[1] + s * pose.y_m - c * pose.x_m
+    li = np.floor(((wz0 - layers.origin_z_m) + (s * sin_p - c * cos_p) * t) * inv)
+    lj = np.floor(((wx0 - layers.origin_x_m) - (c * sin_p + s * cos_p) * t) * inv)
+    rows_n, cols_n = layers.shape
+    lflat = (np.clip(li, 0, rows_n - 1) * cols_n + np.clip(lj, 0, cols_n - 1)).astype(np.int64)
+    top = np.take(layers.top_m, lflat).astype(np.float64)
+    half = rays.half_slope[:, None]
+    slope = (top - h) / t  # (T - h) / t
+    horizon = np.maximum(np.maximum.accumulate(slope, axis=1), -half)
+    before = np.concatenate([np.broadcast_to(-half, (len(phi), 1)), horizon[:, :-1]], axis=1)
+    upper = np.minimum(slope, half)
+    rows = _pixel_rows(rays, before, upper)
+    rows *= rays.valid
+    # Upward rows above every occluder end on the ceiling (over the house's floor), between
+    # this sample's ceiling slope and the previous one's.
+    ceil = (layers.ceiling_m - h) / rays.range_m
+    ceil_prev = np.concatenate([[np.inf], ceil[:-1]])
+    ceiling_rows = _pixel_rows(
+        rays, np.maximum(ceil[None, :], horizon), np.minimum(ceil_prev[None, :], half)
+    )
+    ceiling_rows *= rays.valid & np.take(layers.in_house, lflat)
+    lo = np.maximum(h + before * t, 0.0)
+    hi = h + upper * t
+    band_lo, band_hi = projection.obstacle_min_height_m, projection.obstacle_max_height_m
+    overlap = np.clip(np.minimum(hi, band_hi) - np.maximum(lo, band_lo), 0.0, None)
+    in_band = np.where(hi - lo > 1e-9, overlap / np.maximum(hi - lo, 1e-9), 0.0)
+    # Map cell of each sample's points.
+    box = vision_box(grid, pose, projection.vision_range_m)
+    t_points = t + np.where(top > 0.0, surface_shift_m, 0.0)
+    inv_map = 1.0 / grid.cell_m
+    i = np.floor((pose.y_m - grid.origin_y_m + sin_p * t_points) * inv_map).astype(np.int64)
+    j = np.floor((pose.x_m - grid.origin_x_m + cos_p * t_points) * inv_map).astype(np.int64)
+    on_map = (i >= box.i0) & (i < box.i1) & (j >= box.j0) & (j < box.j1)
+    flat = np.where(on_map, (i - box.i0) * (box.j1 - box.j0) + (j - box.j0), 0)
+    rows *= on_map
+    ceiling_rows *= on_map
+    flat_r = flat.ravel()
+    obstacle = _bin(flat_r, (rows * in_band).ravel(), box, projection.obstacle_min_points)
+    explored = _bin(flat_r, (rows + ceiling_rows).ravel(), box, projection.explored_min_points)
+    floor_return = (rows > 0) & (lo < band_lo)
+    if projection.fill_view_wedge:
+        k = np.arange(rays.range_m.size)
+        reach = np.where(floor_return, k[None, :], -1).max(axis=1)
+        wedge = (k[None, :] <= reach[:, None]) & on_map
+        explored.reshape(-1)[flat[wedge]] = True
+    categories = np.zeros((num_categories, *box.shape), bool)
+    present = []
+    cat = np.take(layers.category, lflat)
+    is_object = (cat > 0) & (rows > 0)
+    if is_object.any():
+        for cid in np.unique(cat[is_object]):
+            sel = is_object & (cat == cid)
+            cells = _bin(flat[sel], rows[sel], box, projection.category_min_points)
+            if cells.any():
+                categories[int(cid) - 1] = cells
+                present.append(int(cid) - 1)
+    samples = _SweepSamples(flat, rows, floor_return)
+    return FrameProjection(box, obstacle, explored, categories, tuple(present)), samples
+
+
+@dataclass(frozen=True, eq=False)
+class _SweepSamples:
+    flat: NDArray[np.int64]
+    rows: NDArray[np.float64]
+    floor: NDArray[np.bool_]
+
+
+def _apply_noise(
+    frame: FrameProjection,
+    samples: _SweepSamples,
+    goal_index: int,
+    noise: PerceptionNoiseConfig,
+    rng: np.random.Generator,
+    spots: list[tuple[int, int, int]],
+) -> FrameProjection:
+    """Drop the goal category's evidence and/or add false-positive blobs (copies).
+
+    A false positive is a spot (global cell and category) made on a random visible floor
+    sample at ``false_positive_rate`` per frame and kept in ``spots`` for the episode: a
+    misclassified place stays misclassified each time it is seen again, so it can pass the
+    mapper's evidence rule as the learned segmenter's persistent errors do.
+    """
+    categories = frame.categories
+    present = set(frame.present_categories)
+    box = frame.box
+    if noise.goal_miss_rate > 0 and goal_index in present and rng.random() < noise.goal_miss_rate:
+        categories = categories.copy()
+        categories[goal_index] = False
+        present.discard(goal_index)
+    if noise.false_positive_rate > 0 and rng.random() < noise.false_positive_rate:
+        visible = np.flatnonzero(samples.floor.ravel())
+        if visible.size:
+            cell = int(samples.flat.ravel()[visible[rng.integers(visible.size)]])
+            ci, cj = divmod(cell, box.shape[1])
+            goals = [category_id(goal_category_name(k)) - 1 for k in range(6)]
+            spots.append((box.i0 + ci, box.j0 + cj, int(rng.choice(goals))))
+    r = noise.false_positive_radius_cells
+    for gi, gj, c in spots:
+        li, lj = gi - box.i0, gj - box.j0
+        if not (0 <= li < box.shape[0] and 0 <= lj < box.shape[1] and frame.explored[li, lj]):
+            continue
+        if categories is frame.categories:
+            categories = categories.copy()
+        categories[c, max(li - r, 0) : li + r + 1, max(lj - r, 0) : lj + r + 1] = True
+        present.add(c)
+    if categories is frame.categories:
+        return frame
+    return FrameProjection(
+        frame.box, frame.obstacle, frame.explored, categories, tuple(sorted(present))
+    )
+
+
+class MapLevelEnv(GlobalPolicyEnv):
+    """:class:`GlobalPolicyEnv` whose agent sees a 2-D visibility sweep instead of frames.
+
+    Same observation space, action space, masks, reward terms, episode ends, houses, episodes,
+    dynamics and collisions as :class:`GlobalPolicyEnv` (it is one, with a
+    :class:`BlankRenderer` and its own :meth:`_perceive`); what the map holds after each step
+    is computed as the module docstring describes. See :class:`GlobalPolicyEnv` for the
+    gymnasium sections.
+
+    Args:
+        config: the env settings (those of the rendering env; the camera's size sets the rays).
+        episodes / scene_loader: explicit episodes (tests); by default from ``config.episodes``.
+        map_config: the sweep's settings.
+    """
+
+    def __init__(
+        self,
+        config: GlobalEnvConfig | None = None,
+        episodes: Sequence[ObjectNavEpisode] | None = None,
+        scene_loader: Callable[[str], Scene] | None = None,
+        map_config: MapEnvConfig | None = None,
+    ) -> None:
+        config = config if config is not None else GlobalEnvConfig()
+        super().__init__(config, episodes, scene_loader, BlankRenderer(config.sim.camera))
+        self.map_config = map_config if map_config is not None else MapEnvConfig()
+        mapper = self.config.mapper
+        self._projection = mapper.projection
+        intrinsics = self.config.agent.processing_intrinsics
+        columns = self.map_config.columns or intrinsics.width_px
+        camera = self.config.sim.camera
+        self._rays = camera_rays(
+            intrinsics,
+            columns,
+            mapper.vision_range_m,
+            self.map_config.step_cells * mapper.cell_m,
+            camera.min_depth_m,
+            mapper.max_depth_m,
+        )
+        self._layers: dict[str, TopDownLayers] = {}
+        if self.map_config.rebuild_every_steps != self.config.agent.planner.rebuild_every_steps:
+            planner = replace(
+                self.config.agent.planner, rebuild_every_steps=self.map_config.rebuild_every_steps
+            )
+            self.agent.planner = LocalPlanner(planner)
+            self.agent.reset()
+        n = self.coverage.counts.shape[0]
+        self._area_m2 = np.zeros((n, n), np.float64)
+        self._changed: CellBox | None = None
+        self._false_spots: list[tuple[int, int, int]] = []
+
+    def layers(self) -> TopDownLayers:
+        """The current house's top-down layers (built once per house)."""
+        scene = self.sim.scene
+        found = self._layers.get(scene.scene_id)
+        if found is None:
+            navgrid: NavGrid = self.sim.navgrid
+            found = TopDownLayers.from_scene(scene, navgrid, self._projection.obstacle_max_height_m)
+            self._layers[scene.scene_id] = found
+            while len(self._layers) > self.config.sim.scene_cache_size:
+                self._layers.pop(next(iter(self._layers)))
+        return found
+
+    def _perceive(self, obs: dict[str, Any]) -> None:
+        pose = pose_from_gps_compass(
+            np.asarray(obs["gps"]).reshape(-1), float(np.asarray(obs["compass"]).reshape(-1)[0])
+        )
+        episode = self.sim.episode
+        start = episode.start_position
+        frame, samples = sweep_frame(
+            self.layers(),
+            (float(start[0]), float(start[2])),
+            episode.start_heading_rad,
+            pose,
+            self._rays,
+            self.agent.mapper.global_grid,
+            self._projection,
+            self.config.mapper.num_categories,
+        )
+        if self.agent.state.map_version == 0:  # a new episode: the map was reset
+            self._area_m2.fill(0.0)
+            self._false_spots.clear()
+        task = int(np.asarray(obs["objectgoal"]).reshape(-1)[0])
+        noise = self.map_config.noise
+        if noise.enabled:
+            goal_index = category_id(goal_category_name(task)) - 1
+            frame = _apply_noise(
+                frame, samples, goal_index, noise, self.np_random, self._false_spots
+            )
+        self.agent.observe_projection(frame, pose, task)
+        self._changed = frame.box
+
+    def _coverage_gain(self) -> float:
+        """The rendering env's coverage gain, with the explored area per coarse cell updated
+        only where this step's frame could change it (the same numbers, without summing the
+        whole global map every step)."""
+        box = self._changed
+        if box is not None:
+            b = self.coverage.block_cells
+            bi0, bj0 = box.i0 // b, box.j0 // b
+            bi1, bj1 = -(-box.i1 // b), -(-box.j1 // b)
+            explored = self.agent.mapper.global_map[EXPLORED_CHANNEL]
+            part = explored[bi0 * b : bi1 * b, bj0 * b : bj1 * b] > 0
+            blocks = part.reshape(bi1 - bi0, b, bj1 - bj0, b).sum(axis=(1, 3))
+            self._area_m2[bi0:bi1, bj0:bj1] = blocks * self.coverage.map_cell_m**2
+            self._changed = None
+        pose = self.agent.mapper.agent_pose
+        return self.coverage.update_with_area(self._area_m2, pose.x_m, pose.y_m, pose.yaw_rad)
+
+
+def make_env(
+    config: GlobalEnvConfig,
+    sim: str = "render",
+    episodes_dir: Path | str | None = None,
+    map_config: MapEnvConfig | None = None,
+) -> GlobalPolicyEnv:
+    """The training env of world ``sim`` (what ``SubprocVecEnv`` workers call; 1 torch thread).
+
+    Raises:
+        UnknownSimError: ``sim`` is not one of :data:`SIM_KINDS`.
+    """
+    check_sim(sim)
+    torch.set_num_threads(1)
+    if episodes_dir is not None:
+        config = replace(config, episodes=replace(config.episodes, dataset_dir=str(episodes_dir)))
+    if sim == "map":
+        return MapLevelEnv(config, map_config=map_config)
+    return GlobalPolicyEnv(config)
+
+
+def check_sim(sim: str) -> SimKind:
+    """``sim`` as a :data:`SimKind`, or a one-line error naming the choices."""
+    if sim == "map":
+        return "map"
+    if sim == "render":
+        return "render"
+    raise UnknownSimError(f"unknown training world --sim {sim!r}; expected one of: map, render")
