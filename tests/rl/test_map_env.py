@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from fsenav.bench.train_bench import replay_poses
 from fsenav.cli import main
 from fsenav.core.categories import EXPLORED_CHANNEL, OBSTACLE_CHANNEL, category_id, map_channel
 from fsenav.core.geometry import Pose2D
@@ -202,27 +203,12 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
 
 def test_maps_match_the_rendered_ones_on_one_house(debug_config: GlobalEnvConfig) -> None:
     """150 low-level steps of the rendering env's agent replayed in the map-level env (same
-    poses): explored IoU >= 0.9 and obstacle IoU >= 0.55 (measured: 0.97 and 0.67; the
+    poses, seed 1): explored IoU >= 0.9 and obstacle IoU >= 0.55 (measured: 0.93 and 0.67; the
     obstacle band is one or two cells thick, so a cell's offset costs much of it)."""
     episodes, loader = load_training_episodes(debug_config.episodes)
     render = GlobalPolicyEnv(debug_config, episodes, loader)
     sweep = MapLevelEnv(debug_config, episodes, loader)
-    obs_r, _ = render.sim.reset(seed=0, options={"episode_index": 0})
-    obs_m, _ = sweep.sim.reset(seed=0, options={"episode_index": 0})
-    render.agent.reset(seed=1)
-    sweep.agent.reset(seed=1)
-    render._perceive(obs_r)
-    sweep._perceive(obs_m)
-    for _ in range(150):
-        action = render.agent.decide()
-        sweep.agent.decide()
-        obs_r, _, term, trunc, _ = render.sim.step(action)
-        obs_m, *_ = sweep.sim.step(action)
-        render._perceive(obs_r)
-        sweep._perceive(obs_m)
-        if term or trunc:
-            break
-    a, b = render.agent.mapper.global_map, sweep.agent.mapper.global_map
+    a, b = replay_poses(render, sweep, index=0, seed=1, frames=150)
     assert _iou(a[EXPLORED_CHANNEL] > 0, b[EXPLORED_CHANNEL] > 0) >= 0.9
     assert _iou(a[OBSTACLE_CHANNEL] > 0, b[OBSTACLE_CHANNEL] > 0) >= 0.55
     render.close()

@@ -84,7 +84,7 @@ def _replay(env: GlobalPolicyEnv, index: int, seed: int, decisions: int) -> NDAr
     return env.agent.mapper.global_map.copy()
 
 
-def _replay_poses(
+def replay_poses(
     render: GlobalPolicyEnv, sweep: MapLevelEnv, index: int, seed: int, frames: int
 ) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     """Both agents' maps after the same ``frames`` low-level actions, those of the rendering
@@ -144,7 +144,7 @@ def fidelity(config: TrainBenchConfig, env_config: GlobalEnvConfig) -> dict[str,
             a = _replay(render, k, config.seed, config.decisions)
             b = _replay(sweep, k, config.seed, config.decisions)
             _channel_ious(a, b, goal, actions)
-            _channel_ious(*_replay_poses(render, sweep, k, config.seed, frames), goal, poses)
+            _channel_ious(*replay_poses(render, sweep, k, config.seed, frames), goal, poses)
     finally:
         render.close()
         sweep.close()
