@@ -28,6 +28,7 @@ LAYERS: dict[str, int] = {
     "frontier": 2,
     "policy": 3,
     "agent": 4,
+    "verification": 3,
     "viz": 5,
     "rl": 5,
     "eval": 6,

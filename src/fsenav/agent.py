@@ -27,6 +27,7 @@ and :meth:`NavAgent.decide`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -61,6 +62,13 @@ from fsenav.planning import (
 )
 from fsenav.policy.base import GlobalStepContext, GoalSelector, LongTermGoal, NoGoalAvailableError
 from fsenav.policy.classical import RandomSampleSelector
+from fsenav.verification import (
+    VerifyConfig,
+    VerifyPhase,
+    bearing_error_rad,
+    confirms,
+    view_evidence,
+)
 
 
 @dataclass(frozen=True)
@@ -89,6 +97,9 @@ class AgentConfig:
     """Frontier extraction and cost-utility scoring."""
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     """The Fast Marching local planner."""
+    verify: VerifyConfig = field(default_factory=VerifyConfig)
+    """Verification of a goal component before STOP (:mod:`fsenav.verification`; off by
+    default)."""
 
     @property
     def processing_intrinsics(self) -> CameraIntrinsics:
@@ -152,6 +163,14 @@ class EpisodeState:
         goal_category_seen: the target category was on the map at some decision of this
             episode (what makes the agent head for it; read by the evaluation's outcome
             taxonomy through :attr:`NavAgent.goal_category_seen`).
+        rejected_global: (G, G) bool global cells of goal components that verification
+            rejected, never part of an object goal again (the map keeps their category);
+            None until the first rejection.
+        verify_phase: the verification in progress, if any.
+        verdicts: each finished verification's result, in order (True: confirmed).
+        frame_depth_m: (h, w) depth in metres of the last observed frame, kept only while
+            verification is enabled (None after :meth:`NavAgent.observe_projection`).
+        frame_scores: (C, h, w) its segmenter scores (same rule).
     """
 
     rng: np.random.Generator
@@ -172,6 +191,11 @@ class EpisodeState:
     context: GlobalStepContext | None = None
     context_version: int = -1
     goal_category_seen: bool = False
+    rejected_global: NDArray[np.bool_] | None = None
+    verify_phase: VerifyPhase | None = None
+    verdicts: list[bool] = field(default_factory=list)
+    frame_depth_m: NDArray[np.float32] | None = None
+    frame_scores: NDArray[np.floating] | None = None
 
     @classmethod
     def fresh(cls, seed: int, global_size_cells: int, top_k: int) -> EpisodeState:
@@ -255,7 +279,10 @@ class NavAgent:
         )
         self._observe_motion(pose)
         scores = self.segmenter.segment(small)
-        self.mapper.update(self._depth_metres(small["depth"]), scores, pose, self._intrinsics)
+        depth_m = self._depth_metres(small["depth"])
+        self.mapper.update(depth_m, scores, pose, self._intrinsics)
+        if self.config.verify.enabled:  # what a verification view re-reads
+            self.state.frame_depth_m, self.state.frame_scores = depth_m, scores
         self._observed(pose, int(np.asarray(observations["objectgoal"]).reshape(-1)[0]))
 
     def observe_projection(self, frame: FrameProjection, pose: Pose2D, task_id: int) -> None:
@@ -272,6 +299,7 @@ class NavAgent:
         """
         self._observe_motion(pose)
         self.mapper.fuse_projection(frame, pose)
+        self.state.frame_depth_m = self.state.frame_scores = None  # no pixels to verify on
         self._observed(pose, task_id)
 
     def _observe_motion(self, pose: Pose2D) -> None:
@@ -418,6 +446,10 @@ class NavAgent:
 
     def _object_goal(self, cat_id: int) -> LongTermGoal | None:
         channel = self.mapper.local_map[map_channel(cat_id)] > 0
+        rejected = self.state.rejected_global
+        if rejected is not None:  # components that verification rejected are no goal
+            (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+            channel &= ~rejected[i0 : i0 + n, j0 : j0 + n]
         if int(channel.sum()) < self.config.target_min_cells:
             return None
         cells = largest_component_cells(channel)
@@ -473,6 +505,102 @@ class NavAgent:
         return state.goal_age >= self.config.global_step_interval
 
     def _decide(self, cat_id: int, pose: Pose2D) -> Action:
+        """Today's decision, with the verification phase around a STOP when enabled."""
+        if self.state.verify_phase is not None:
+            verdict = self._verify_step(pose)
+            if verdict is not None:
+                return verdict
+        action = self._decide_plan(cat_id, pose)
+        goal = self.state.goal
+        if (
+            action == Action.STOP
+            and goal is not None
+            and goal.kind == "object"
+            and self.config.verify.enabled
+            and self.state.frame_depth_m is not None
+        ):
+            self.state.verify_phase = VerifyPhase.start(
+                goal.cells_global_ij, self.mapper.global_grid, self.config.verify.dilate_cells
+            )
+            verdict = self._verify_step(pose)
+            if verdict is not None:
+                return verdict
+            return self._decide_plan(cat_id, pose)  # rejected at once: explore on
+        return action
+
+    def _verify_step(self, pose: Pose2D) -> Action | None:
+        """One decision of the verification phase: an action, or None once the component was
+        rejected (the caller then decides as if it had never been a goal).
+
+        Walk towards the component while farther than ``max_distance_m``; turn towards its
+        centroid while it is beyond ``view_max_bearing_deg``; otherwise count this frame as a
+        view and turn one step towards the centroid for the next one. After ``views`` views
+        the rule of :func:`fsenav.verification.confirms` says STOP or reject; so does the
+        step bound (reject).
+        """
+        state, cfg = self.state, self.config.verify
+        phase = state.verify_phase
+        assert phase is not None
+        phase.steps += 1
+        if phase.steps > cfg.max_steps or state.frame_depth_m is None:
+            self._reject(phase)
+            return None
+        grid = self.mapper.global_grid
+        cells_xy = (phase.cells_global_ij[:, ::-1] + 0.5) * grid.cell_m + np.array(
+            [grid.origin_x_m, grid.origin_y_m]
+        )
+        nearest_m = float(np.hypot(*(cells_xy - [pose.x_m, pose.y_m]).T).min())
+        if nearest_m > cfg.max_distance_m:
+            try:
+                step = self._plan_towards(LongTermGoal(phase.cells_global_ij, "frontier"), pose)
+            except (GoalUnreachableError, EmptyGoalError):
+                self._reject(phase)
+                return None
+            state.plan = step
+            if step.action != Action.STOP:
+                return step.action
+        error = bearing_error_rad(pose, *phase.centroid_xy)
+        towards = Action.TURN_LEFT if error >= 0.0 else Action.TURN_RIGHT
+        if abs(error) > math.radians(cfg.view_max_bearing_deg):
+            return towards
+        assert state.frame_scores is not None
+        mapper = self.config.mapper
+        phase.evidence += view_evidence(
+            state.frame_depth_m,
+            state.frame_scores[state.category_id - 1],
+            pose,
+            self._intrinsics,
+            grid,
+            phase.component,
+            mapper.category_score_threshold,
+            mapper.camera_height_m,
+            mapper.max_depth_m,
+            mapper.vision_range_m,
+            cfg.min_height_m,
+        )
+        phase.views += 1
+        if phase.views < cfg.views:
+            return towards
+        if not confirms(phase.evidence, cfg):
+            self._reject(phase)
+            return None
+        state.verify_phase = None
+        state.verdicts.append(True)
+        return Action.STOP
+
+    def _reject(self, phase: VerifyPhase) -> None:
+        """Mark the component rejected (never an object goal again) and end the phase."""
+        state = self.state
+        if state.rejected_global is None:
+            state.rejected_global = np.zeros_like(phase.component)
+        state.rejected_global |= phase.component
+        state.verify_phase = None
+        state.verdicts.append(False)
+        state.goal = None
+        state.plan = None
+
+    def _decide_plan(self, cat_id: int, pose: Pose2D) -> Action:
+        """Steps 5-6 as without verification: head for the object or explore."""
         state = self.state
         target = self._object_goal(cat_id)
         if target is not None:

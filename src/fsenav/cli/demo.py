@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from fsenav.cli.common import SubParsers, add_field, camera_size_text, positive_int, resolution
-from fsenav.cli.evaluate import add_seg_argument
+from fsenav.cli.evaluate import add_agent_arguments, add_seg_argument, agent_config
 from fsenav.core.observations import CameraConfig
 from fsenav.demo.agent_demo import AgentDemoConfig
 from fsenav.demo.house_tour import TourConfig
@@ -26,6 +26,7 @@ def register(sub: SubParsers) -> None:
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     add_field(parser, "--method", AgentDemoConfig, "method", help=f"one of: {', '.join(METHODS)}")
     add_seg_argument(parser, AgentDemoConfig)
+    add_agent_arguments(parser)
     add_field(
         parser, "--split", AgentDemoConfig, "split",
         help="split name of --dataset-dir, or a dataset folder",
@@ -65,6 +66,7 @@ def _demo(args: argparse.Namespace) -> int:
         episode=args.episode,
         seed=args.seed,
         camera=camera,
+        agent=agent_config(args),
     )
     print(json.dumps(run_agent_demo(args.out, config)))
     return 0

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
+from fsenav.agent import AgentConfig
 from fsenav.cli.common import SubParsers, add_field, positive_int
 from fsenav.eval.methods import METHODS
 from fsenav.eval.runner import EvalConfig
+from fsenav.mapping import MapperConfig
+from fsenav.verification import VerifyConfig
 
 
 def register(sub: SubParsers) -> None:
@@ -25,6 +29,7 @@ def register(sub: SubParsers) -> None:
     add_field(parser, "--episodes", EvalConfig, "episodes", type=positive_int)
     add_field(parser, "--workers", EvalConfig, "workers", type=positive_int)
     add_seg_argument(parser, EvalConfig)
+    add_agent_arguments(parser)
     add_field(parser, "--video", EvalConfig, "video", action="store_true")
     add_field(parser, "--seed", EvalConfig, "seed", type=int)
     add_field(parser, "--checkpoint", EvalConfig, "checkpoint", type=Path)
@@ -49,6 +54,51 @@ def add_seg_argument(parser: argparse.ArgumentParser, config: type) -> None:
     )  # fmt: skip
 
 
+def add_agent_arguments(parser: argparse.ArgumentParser) -> None:
+    """The agent's evidence and verification settings as flags (defaults: the configs').
+
+    ``--category-min-frames``, ``--category-score-threshold`` (:class:`MapperConfig`),
+    ``--target-min-cells`` (:class:`AgentConfig`), ``--verify`` / ``--no-verify`` and one
+    ``--verify-NAME`` per other field of :class:`VerifyConfig`; :func:`agent_config` reads them.
+    """
+    add_field(parser, "--category-min-frames", MapperConfig, "category_min_frames", type=int)
+    add_field(
+        parser, "--category-score-threshold", MapperConfig, "category_score_threshold", type=float
+    )
+    add_field(parser, "--target-min-cells", AgentConfig, "target_min_cells", type=positive_int)
+    add_field(parser, "--verify", VerifyConfig, "enabled", action=argparse.BooleanOptionalAction)
+    for f in dataclasses.fields(VerifyConfig):
+        if f.name != "enabled":
+            flag = "--verify-" + f.name.replace("_", "-")
+            kind = int if f.type in (int, "int") else float
+            add_field(parser, flag, VerifyConfig, f.name, type=kind, dest=f"verify_{f.name}")
+
+
+def agent_config(args: argparse.Namespace) -> AgentConfig:
+    """The :class:`AgentConfig` that :func:`add_agent_arguments`'s flags describe.
+
+    Raises:
+        MapperConfigError: an evidence setting out of its range (the message names it).
+    """
+    base = AgentConfig()
+    verify = VerifyConfig(
+        enabled=args.verify,
+        **{
+            f.name: getattr(args, f"verify_{f.name}")
+            for f in dataclasses.fields(VerifyConfig)
+            if f.name != "enabled"
+        },
+    )
+    mapper = dataclasses.replace(
+        base.mapper,
+        category_min_frames=args.category_min_frames,
+        category_score_threshold=args.category_score_threshold,
+    )
+    return dataclasses.replace(
+        base, mapper=mapper, target_min_cells=args.target_min_cells, verify=verify
+    )
+
+
 def _eval(args: argparse.Namespace) -> int:
     from fsenav.eval.methods import LEARNED, learned_selector
     from fsenav.eval.runner import resolve_checkpoint, resolve_split, run_evaluation
@@ -64,6 +114,7 @@ def _eval(args: argparse.Namespace) -> int:
         video=args.video,
         seed=args.seed,
         checkpoint=args.checkpoint,
+        agent=agent_config(args),
     )
     if args.method in LEARNED:  # fail here, in one line, not in every worker
         dataset_dir, split = resolve_split(args.split, args.dataset_dir)

@@ -51,6 +51,8 @@ class AgentDemoConfig:
     """The camera the env renders and the agent reads (Habitat's 640x480 by default)."""
     seed: int = 0
     """Run seed (as in ``fsenav eval``)."""
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    """The agent's settings (as ``fsenav eval``'s); its camera is always ``camera``."""
 
 
 def _house_map(env: ObjectNavEnv, path_xyz: list[np.ndarray], out: Path, label: str) -> Path:
@@ -65,13 +67,14 @@ def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -
     """Run and record one episode; returns (and writes) its metrics."""
     dataset_dir, split = resolve_split(config.split, config.dataset_dir)
     checkpoint = world_checkpoint(config.method, config.checkpoint, dataset_dir, split)
-    config = replace(config, checkpoint=checkpoint)
+    config = replace(
+        config, checkpoint=checkpoint, agent=replace(config.agent, camera=config.camera)
+    )
     env_cfg = EnvConfig(camera=config.camera, semantic_sensor=needs_semantic_sensor(config.seg))
     env = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
     if not 0 <= config.episode < len(env.episodes):
         raise FsenavError(f"--episode {config.episode} is outside 0..{len(env.episodes) - 1}")
-    agent_cfg = AgentConfig(camera=config.camera)
-    agent = make_agent(config.method, config.seg, agent_cfg, config.checkpoint)
+    agent = make_agent(config.method, config.seg, config.agent, config.checkpoint)
     if not isinstance(agent, NavAgent):
         raise FsenavError(f"the demo draws the agent's map: {config.method!r} has none")
     obs, info = env.reset(options={"episode_index": config.episode})

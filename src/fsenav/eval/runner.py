@@ -95,6 +95,9 @@ class EvalConfig:
     dataset's world; the summary records the one used)."""
     outcomes: OutcomeConfig = field(default_factory=OutcomeConfig)
     """Thresholds of each episode's failure class (:mod:`fsenav.eval.outcomes`)."""
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    """The settings of every map-based method's agent (mapper evidence, goal component size,
+    verification before STOP); its camera is always ``camera``."""
 
 
 def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
@@ -187,7 +190,7 @@ def _init_worker(config: EvalConfig, dataset_dir: str, split: str) -> None:
     _WORKER["run"] = (config, dataset_dir, split)
     env_cfg = EnvConfig(camera=config.camera, semantic_sensor=needs_semantic_sensor(config.seg))
     _WORKER["env"] = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
-    agent_cfg = AgentConfig(camera=config.camera)
+    agent_cfg = replace(config.agent, camera=config.camera)
     _WORKER["agent"] = make_agent(config.method, config.seg, agent_cfg, config.checkpoint)
     _WORKER["config"] = config
 
@@ -321,7 +324,11 @@ def run_evaluation(
     if config.method not in METHODS:
         raise UnknownMethodError(f"unknown method {config.method!r}; known: {', '.join(METHODS)}")
     dataset_dir, split = resolve_split(config.split, config.dataset_dir)
-    config = replace(config, checkpoint=resolve_checkpoint(config, dataset_dir, split))
+    config = replace(
+        config,
+        checkpoint=resolve_checkpoint(config, dataset_dir, split),
+        agent=replace(config.agent, camera=config.camera),  # the summary records what ran
+    )
     episodes = load_split(dataset_dir, split)
     if config.episodes is not None:
         episodes = episodes[: config.episodes]

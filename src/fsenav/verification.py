@@ -1,0 +1,180 @@
+"""Verification before STOP: a second look at a goal component before ending the episode.
+
+With a learned segmenter, the map's goal category may hold a false detection; stopping at
+it ends the episode as a failure. When the agent would STOP on a goal component, it first
+looks at the component again: it turns to face the component's centroid and re-segments
+``views`` frames, each from another heading (one turn apart). The confirmation rule
+(:func:`confirms`), on the views' pooled pixels:
+
+* the pixels counted are those with a depth return whose back-projected point (depth + pose,
+  as :func:`fsenav.mapping.projection.frame_points` projects them for the map) lies within the
+  vision range, above the floor (``min_height_m``) and on a cell of the component dilated by
+  ``dilate_cells``;
+* of those, the ones scored as the goal category at or above the mapper's score threshold
+  are the goal pixels;
+* confirmed iff goal pixels ``>= min_goal_pixels`` and goal pixels / counted pixels
+  ``>= min_goal_share``.
+
+A rejected component is marked on the agent's per-episode rejected mask and never chosen as
+the object goal again; a phase longer than ``max_steps`` decisions ends as a rejection.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fsenav.core.geometry import CameraIntrinsics, Pose2D
+from fsenav.core.grid import GridSpec
+from fsenav.mapping.projection import frame_points
+
+
+@dataclass(frozen=True)
+class VerifyConfig:
+    """Settings of the verification phase before STOP (off by default: every committed
+    result was measured without it; its thresholds are to be chosen on the tune split)."""
+
+    enabled: bool = False
+    """Verify a goal component before STOP; off, the agent STOPs as soon as the planner says
+    the object is reached."""
+    max_distance_m: float = 1.5
+    """The views are taken within this straight-line distance of the component's nearest
+    cell; farther, the agent first walks towards it. The phase starts where the planner
+    would STOP (about 0.75 m from the object), so this rarely applies."""
+    views: int = 2
+    """Frames re-segmented, each from another heading (one turn apart), while the component's
+    centroid is within ``view_max_bearing_deg`` of the heading."""
+    view_max_bearing_deg: float = 35.0
+    """A frame is a view when the centroid's bearing is within this of the heading (the
+    camera's half field of view is ~40 degrees); otherwise the agent turns towards it."""
+    dilate_cells: int = 2
+    """The component is grown by this many cells (a square) before pixels are counted on it,
+    so that points at its border still count."""
+    min_height_m: float = 0.1
+    """Points lower than this above the floor are floor, not object, and are not counted."""
+    min_goal_pixels: int = 30
+    """Goal-scored pixels (pooled over the views) needed to confirm."""
+    min_goal_share: float = 0.25
+    """Share of goal-scored pixels among the counted ones needed to confirm."""
+    max_steps: int = 12
+    """Decisions the phase may take (turns included); beyond it the component is rejected."""
+
+
+@dataclass(frozen=True)
+class ViewEvidence:
+    """What one frame shows of a component.
+
+    Attributes:
+        component_pixels: pixels whose back-projected point falls on the dilated component.
+        goal_pixels: those scored as the goal category at or above the score threshold.
+    """
+
+    component_pixels: int
+    goal_pixels: int
+
+    def __add__(self, other: ViewEvidence) -> ViewEvidence:
+        return ViewEvidence(
+            self.component_pixels + other.component_pixels, self.goal_pixels + other.goal_pixels
+        )
+
+
+def dilate_mask(mask: NDArray[np.bool_], cells: int) -> NDArray[np.bool_]:
+    """``mask`` grown by a (2 * cells + 1)-cell square (no wrap-around at the borders)."""
+    out = mask.copy()
+    n_i, n_j = mask.shape
+    for di in range(-cells, cells + 1):
+        for dj in range(-cells, cells + 1):
+            src = mask[max(-di, 0) : n_i - max(di, 0), max(-dj, 0) : n_j - max(dj, 0)]
+            out[max(di, 0) : n_i - max(-di, 0), max(dj, 0) : n_j - max(-dj, 0)] |= src
+    return out
+
+
+def view_evidence(
+    depth_m: NDArray[np.floating],
+    goal_scores: NDArray[np.floating],
+    pose: Pose2D,
+    intrinsics: CameraIntrinsics,
+    grid: GridSpec,
+    component: NDArray[np.bool_],
+    score_threshold: float,
+    camera_height_m: float,
+    max_depth_m: float,
+    vision_range_m: float,
+    min_height_m: float,
+) -> ViewEvidence:
+    """Count one frame's pixels on a component and the goal-scored ones among them.
+
+    Args:
+        depth_m: (H, W) depth in metres (0 or ``>= max_depth_m``: no return).
+        goal_scores: (H, W) the segmenter's scores of the goal category.
+        pose: the agent's map-frame pose at the frame.
+        intrinsics: the camera of the frame (W x H).
+        grid: the grid ``component`` lies on (the mapper's global grid).
+        component: (G, G) bool, the (already dilated) component cells on ``grid``.
+        score_threshold: a pixel is goal-scored when its score is at least this.
+        camera_height_m: camera height above the floor.
+        max_depth_m: readings at or above this are no return.
+        vision_range_m: points farther (ground plane) are not counted, as the mapper drops them.
+        min_height_m: points lower than this above the floor are not counted.
+    """
+    points = frame_points(depth_m, pose, intrinsics, camera_height_m, max_depth_m)
+    xy = np.stack([points.x_m, points.y_m], axis=1)
+    ij = grid.xy_array_to_ij(xy)
+    n = grid.size_cells
+    inside = (ij >= 0).all(axis=1) & (ij < n).all(axis=1)
+    inside &= (points.range_m <= vision_range_m) & (points.height_m >= min_height_m)
+    on = np.zeros(len(ij), bool)
+    on[inside] = component[ij[inside, 0], ij[inside, 1]]
+    scores = np.asarray(goal_scores).reshape(-1)[points.pixel[on]]
+    return ViewEvidence(int(on.sum()), int((scores >= score_threshold).sum()))
+
+
+def confirms(evidence: ViewEvidence, config: VerifyConfig) -> bool:
+    """The confirmation rule on the views' pooled evidence (see the module docstring)."""
+    if evidence.component_pixels == 0:
+        return False
+    share = evidence.goal_pixels / evidence.component_pixels
+    return evidence.goal_pixels >= config.min_goal_pixels and share >= config.min_goal_share
+
+
+def bearing_error_rad(pose: Pose2D, x_m: float, y_m: float) -> float:
+    """Angle from the agent's heading to the point ``(x_m, y_m)``, in ``(-pi, pi]`` (positive:
+    to the left, where TURN_LEFT turns)."""
+    error = math.atan2(y_m - pose.y_m, x_m - pose.x_m) - pose.yaw_rad
+    return math.atan2(math.sin(error), math.cos(error))
+
+
+@dataclass(eq=False)
+class VerifyPhase:
+    """The verification of one goal component in progress (in the agent's episode state).
+
+    Attributes:
+        cells_global_ij: (n, 2) global cells of the component being verified.
+        component: (G, G) bool, those cells dilated by ``dilate_cells`` (what pixels are
+            counted on, and what is marked rejected).
+        centroid_xy: map-frame metres of the component's centroid (what the agent faces).
+        steps: decisions taken in the phase so far.
+        views: frames counted so far.
+        evidence: their pooled evidence.
+    """
+
+    cells_global_ij: NDArray[np.int64]
+    component: NDArray[np.bool_]
+    centroid_xy: tuple[float, float]
+    steps: int = 0
+    views: int = 0
+    evidence: ViewEvidence = ViewEvidence(0, 0)
+
+    @classmethod
+    def start(
+        cls, cells_global_ij: NDArray[np.int64], grid: GridSpec, dilate_cells: int
+    ) -> VerifyPhase:
+        """The phase for the component ``cells_global_ij`` of ``grid``: nothing seen yet."""
+        cells = np.asarray(cells_global_ij, np.int64).reshape(-1, 2)
+        mask = np.zeros((grid.size_cells, grid.size_cells), bool)
+        mask[cells[:, 0], cells[:, 1]] = True
+        i, j = cells.mean(axis=0)
+        return cls(cells, dilate_mask(mask, dilate_cells), grid.ij_to_xy(float(i), float(j)))
