@@ -63,6 +63,7 @@ from fsenav.planning import (
 from fsenav.policy.base import GlobalStepContext, GoalSelector, LongTermGoal, NoGoalAvailableError
 from fsenav.policy.classical import RandomSampleSelector
 from fsenav.verification import (
+    Verdict,
     VerifyConfig,
     VerifyPhase,
     bearing_error_rad,
@@ -167,7 +168,7 @@ class EpisodeState:
             rejected, never part of an object goal again (the map keeps their category);
             None until the first rejection.
         verify_phase: the verification in progress, if any.
-        verdicts: each finished verification's result, in order (True: confirmed).
+        verdicts: each finished verification's result, in order.
         frame_depth_m: (h, w) depth in metres of the last observed frame, kept only while
             verification is enabled (None after :meth:`NavAgent.observe_projection`).
         frame_scores: (C, h, w) its segmenter scores (same rule).
@@ -193,7 +194,7 @@ class EpisodeState:
     goal_category_seen: bool = False
     rejected_global: NDArray[np.bool_] | None = None
     verify_phase: VerifyPhase | None = None
-    verdicts: list[bool] = field(default_factory=list)
+    verdicts: list[Verdict] = field(default_factory=list)
     frame_depth_m: NDArray[np.float32] | None = None
     frame_scores: NDArray[np.floating] | None = None
 
@@ -585,7 +586,7 @@ class NavAgent:
             self._reject(phase)
             return None
         state.verify_phase = None
-        state.verdicts.append(True)
+        state.verdicts.append(phase.verdict(True))
         return Action.STOP
 
     def _reject(self, phase: VerifyPhase) -> None:
@@ -595,7 +596,7 @@ class NavAgent:
             state.rejected_global = np.zeros_like(phase.component)
         state.rejected_global |= phase.component
         state.verify_phase = None
-        state.verdicts.append(False)
+        state.verdicts.append(phase.verdict(False))
         state.goal = None
         state.plan = None
 

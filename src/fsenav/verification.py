@@ -81,6 +81,23 @@ class ViewEvidence:
         )
 
 
+@dataclass(frozen=True)
+class Verdict:
+    """The end of one verification phase.
+
+    Attributes:
+        confirmed: the rule confirmed the component (the agent called STOP).
+        evidence: the views' pooled evidence (zero when the phase ended before any view).
+        views: frames counted.
+        steps: decisions the phase took.
+    """
+
+    confirmed: bool
+    evidence: ViewEvidence
+    views: int
+    steps: int
+
+
 def dilate_mask(mask: NDArray[np.bool_], cells: int) -> NDArray[np.bool_]:
     """``mask`` grown by a (2 * cells + 1)-cell square (no wrap-around at the borders)."""
     out = mask.copy()
@@ -167,6 +184,10 @@ class VerifyPhase:
     steps: int = 0
     views: int = 0
     evidence: ViewEvidence = ViewEvidence(0, 0)
+
+    def verdict(self, confirmed: bool) -> Verdict:
+        """This phase's result so far, ended as ``confirmed``."""
+        return Verdict(confirmed, self.evidence, self.views, self.steps)
 
     @classmethod
     def start(

@@ -54,6 +54,7 @@ from fsenav.eval.report import markdown_table, outcome_table, summarize, summari
 from fsenav.io.atomic import write_json_atomic, write_text_atomic
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episodes import EpisodeFileError, load_split, read_manifest, split_dir
+from fsenav.verification import Verdict
 from fsenav.viz.agent_view import EpisodeRecorder
 
 DEFAULT_DATASET_DIR = Path("data/objectnav")
@@ -226,7 +227,21 @@ def _run_one(index: int) -> dict[str, Any]:
         goal_seen_on_map=agent.goal_category_seen if isinstance(agent, NavAgent) else None,
         steps_without_progress=steps_without_progress(positions, config.outcomes.stuck_radius_m),
     )
-    return record | record_fields(facts, config.outcomes)
+    record |= record_fields(facts, config.outcomes)
+    if isinstance(agent, NavAgent) and agent.config.verify.enabled:
+        record["verdicts"] = [verdict_fields(v) for v in agent.state.verdicts]
+    return record
+
+
+def verdict_fields(verdict: Verdict) -> dict[str, Any]:
+    """One verification before STOP as an ``episodes.jsonl`` entry (runs with ``--verify``)."""
+    return {
+        "confirmed": verdict.confirmed,
+        "component_pixels": verdict.evidence.component_pixels,
+        "goal_pixels": verdict.evidence.goal_pixels,
+        "views": verdict.views,
+        "steps": verdict.steps,
+    }
 
 
 def _recorder(config: EvalConfig, episode_id: str) -> Any:
