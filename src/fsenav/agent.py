@@ -533,19 +533,33 @@ class NavAgent:
         """One decision of the verification phase: an action, or None once the component was
         rejected (the caller then decides as if it had never been a goal).
 
-        Walk towards the component while farther than ``max_distance_m``; turn towards its
-        centroid while it is beyond ``view_max_bearing_deg``; otherwise count this frame as a
-        view and turn one step towards the centroid for the next one. After ``views`` views
-        the rule of :func:`fsenav.verification.confirms` says STOP or reject; so does the
-        step bound (reject).
+        The phase rejects once it has returned ``max_steps`` actions (its STOP included), or
+        when there is no frame to look at (:meth:`observe_projection`).
         """
         state, cfg = self.state, self.config.verify
         phase = state.verify_phase
         assert phase is not None
-        phase.steps += 1
-        if phase.steps > cfg.max_steps or state.frame_depth_m is None:
+        action = None
+        if phase.steps < cfg.max_steps and state.frame_depth_m is not None:
+            action = self._verify_action(phase, pose)
+        if action is None:
             self._reject(phase)
             return None
+        phase.steps += 1
+        if action == Action.STOP:
+            state.verify_phase = None
+            state.verdicts.append(phase.verdict(True))
+        return action
+
+    def _verify_action(self, phase: VerifyPhase, pose: Pose2D) -> Action | None:
+        """The phase's next action, or None where it rejects the component.
+
+        Walk towards the component while farther than ``max_distance_m``; turn towards its
+        centroid while it is beyond ``view_max_bearing_deg``; otherwise count this frame as a
+        view and turn one step towards the centroid for the next one. After ``views`` views
+        the rule of :func:`fsenav.verification.confirms` says STOP or None.
+        """
+        state, cfg = self.state, self.config.verify
         grid = self.mapper.global_grid
         cells_xy = (phase.cells_global_ij[:, ::-1] + 0.5) * grid.cell_m + np.array(
             [grid.origin_x_m, grid.origin_y_m]
@@ -555,7 +569,6 @@ class NavAgent:
             try:
                 step = self._plan_towards(LongTermGoal(phase.cells_global_ij, "frontier"), pose)
             except (GoalUnreachableError, EmptyGoalError):
-                self._reject(phase)
                 return None
             state.plan = step
             if step.action != Action.STOP:
@@ -564,7 +577,7 @@ class NavAgent:
         towards = Action.TURN_LEFT if error >= 0.0 else Action.TURN_RIGHT
         if abs(error) > math.radians(cfg.view_max_bearing_deg):
             return towards
-        assert state.frame_scores is not None
+        assert state.frame_depth_m is not None and state.frame_scores is not None
         mapper = self.config.mapper
         phase.evidence += view_evidence(
             state.frame_depth_m,
@@ -582,12 +595,7 @@ class NavAgent:
         phase.views += 1
         if phase.views < cfg.views:
             return towards
-        if not confirms(phase.evidence, cfg):
-            self._reject(phase)
-            return None
-        state.verify_phase = None
-        state.verdicts.append(phase.verdict(True))
-        return Action.STOP
+        return Action.STOP if confirms(phase.evidence, cfg) else None
 
     def _reject(self, phase: VerifyPhase) -> None:
         """Mark the component rejected (never an object goal again) and end the phase."""

@@ -60,7 +60,8 @@ class VerifyConfig:
     min_goal_share: float = 0.25
     """Share of goal-scored pixels among the counted ones needed to confirm."""
     max_steps: int = 12
-    """Decisions the phase may take (turns included); beyond it the component is rejected."""
+    """Actions the phase may take (turns and its STOP included); a phase that would need
+    more rejects the component."""
 
 
 @dataclass(frozen=True)
@@ -89,7 +90,7 @@ class Verdict:
         confirmed: the rule confirmed the component (the agent called STOP).
         evidence: the views' pooled evidence (zero when the phase ended before any view).
         views: frames counted.
-        steps: decisions the phase took.
+        steps: actions the phase took (its STOP included).
     """
 
     confirmed: bool
@@ -173,7 +174,7 @@ class VerifyPhase:
         component: (G, G) bool, those cells dilated by ``dilate_cells`` (what pixels are
             counted on, and what is marked rejected).
         centroid_xy: map-frame metres of the component's centroid (what the agent faces).
-        steps: decisions taken in the phase so far.
+        steps: actions the phase returned so far.
         views: frames counted so far.
         evidence: their pooled evidence.
     """
