@@ -16,7 +16,12 @@ looks at the component again: it turns to face the component's centroid and re-s
   ``>= min_goal_share``.
 
 A rejected component is marked on the agent's per-episode rejected mask and never chosen as
-the object goal again; a phase longer than ``max_steps`` decisions ends as a rejection.
+the object goal again; a phase that would take more than ``max_steps`` actions ends as a
+rejection. An agent fed per-cell evidence instead of frames (the map-level training env,
+:meth:`fsenav.agent.NavAgent.observe_projection`) has no pixels to look at and STOPs unverified.
+
+The module sits below :mod:`fsenav.agent` (which runs the phase) and imports only the core and
+the mapper's projection.
 """
 
 from __future__ import annotations
