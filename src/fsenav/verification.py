@@ -60,10 +60,17 @@ class VerifyConfig:
     so that points at its border still count."""
     min_height_m: float = 0.1
     """Points lower than this above the floor are floor, not object, and are not counted."""
-    min_goal_pixels: int = 30
-    """Goal-scored pixels (pooled over the views) needed to confirm."""
-    min_goal_share: float = 0.25
-    """Share of goal-scored pixels among the counted ones needed to confirm."""
+    min_goal_pixels: int = 400
+    """Goal-scored pixels (pooled over the views, at the agent's processing resolution,
+    160x120 by default) needed to confirm. A first look, on 32 episodes of zoned tune splits
+    (``fsenav dataset generate --split tune --world zoned``, seed blocks 0 and 1; frontier,
+    learned segmenter, both thresholds 0 so that every STOP was confirmed and its evidence
+    recorded): the 25 true objects showed 709-19765 goal pixels, the 5 false positives 0-166.
+    Not yet the tune-split choice that a default-on change needs."""
+    min_goal_share: float = 0.03
+    """Share of goal-scored pixels among the counted ones needed to confirm (same look: true
+    objects 0.05-0.99, false positives 0.00-0.01; a small object before a wall has a low
+    share, as the wall's points fall on the dilated component too)."""
     max_steps: int = 12
     """Actions the phase may take (turns and its STOP included); a phase that would need
     more rejects the component."""
