@@ -8,8 +8,10 @@ OUT    ?= out
 .PHONY: setup demo test check lint typecheck bench clean system-deps
 
 setup: $(STAMP)
+	@bash scripts/ros_path.sh $(BIN)/python
 
-# System OpenGL/EGL libraries for headless rendering, installed when missing and we may.
+# System OpenGL/EGL libraries for headless rendering and ROS 1 (`fsenav ros`), installed when
+# missing and we may; `setup` then makes the system's ROS Python packages importable in the venv.
 system-deps:
 	@bash scripts/system_deps.sh
 

@@ -34,6 +34,7 @@ LAYERS: dict[str, int] = {
     "adapters": 6,
     "demo": 7,
     "bench": 7,
+    "ros": 7,
     "cli": 8,
 }
 """Lower layers never import higher ones; equal layers never import each other."""

@@ -33,6 +33,7 @@ def _subcommands() -> list[Register]:
         evaluate,
         headroom,
         report,
+        ros,
         seg,
         train,
         view,
@@ -50,6 +51,7 @@ def _subcommands() -> list[Register]:
         report.register,
         bench.register,
         seg.register,
+        ros.register,
     ]
 
 

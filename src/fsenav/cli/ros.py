@@ -1,0 +1,117 @@
+"""``fsenav ros run|sim``: the agent as a ROS 1 node, and a simulator episode played on ROS.
+
+ROS (rospy and the message packages) is imported only when one of these runs, so the rest of
+the command works without it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from fsenav.cli.common import SubParsers, add_field, camera_size_text, resolution
+from fsenav.cli.evaluate import add_seg_argument
+from fsenav.core.categories import GOAL_CATEGORIES
+from fsenav.core.errors import FsenavError
+from fsenav.core.observations import CameraConfig
+from fsenav.eval.methods import METHODS
+from fsenav.ros.config import NodeConfig, SimNodeConfig
+
+REMAP_HELP = "ROS remappings NAME:=VALUE, e.g. /odom:=/odometry/filtered"
+
+
+def register(sub: SubParsers) -> None:
+    parser = sub.add_parser("ros", help="the agent on ROS 1: `ros run` (node), `ros sim` (episode)")
+    ros_sub = parser.add_subparsers(dest="ros_command", required=True, metavar="COMMAND")
+    _register_run(ros_sub)
+    _register_sim(ros_sub)
+
+
+def _no_ros(err: ImportError) -> FsenavError:
+    return FsenavError(
+        f"ROS 1 is not importable ({err}); on Debian run `make setup` "
+        "(scripts/system_deps.sh installs ros-core and python3-rospy)"
+    )
+
+
+def _register_run(sub: SubParsers) -> None:
+    parser = sub.add_parser("run", help="start node fsenav: RealSense + odometry in, actions out")
+    parser.add_argument(
+        "--target", default=None, help=f"target category ({', '.join(GOAL_CATEGORIES)})"
+    )
+    add_field(parser, "--method", NodeConfig, "method", help=f"one of: {', '.join(METHODS)}")
+    add_seg_argument(parser, NodeConfig)
+    add_field(parser, "--checkpoint", NodeConfig, "checkpoint", type=Path)
+    add_field(parser, "--seed", NodeConfig, "seed", type=int)
+    parser.add_argument(
+        "--size",
+        type=resolution,
+        default=camera_size_text(CameraConfig()),
+        help="frame WIDTHxHEIGHT of the agent's camera (incoming frames are resampled to it)",
+    )
+    parser.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help=REMAP_HELP)
+    parser.set_defaults(func=_run)
+
+
+def _register_sim(sub: SubParsers) -> None:
+    parser = sub.add_parser("sim", help="play a simulator episode on the node's topics")
+    add_field(parser, "--episode", SimNodeConfig, "episode", type=int)
+    add_field(
+        parser, "--split", SimNodeConfig, "split", help="split name of --dataset-dir, or a folder"
+    )
+    add_field(parser, "--dataset-dir", SimNodeConfig, "dataset_dir", type=Path)
+    parser.add_argument(
+        "--semantic", action="store_true", help="publish ground-truth semantics (node --seg gt)"
+    )
+    parser.add_argument(
+        "--size",
+        type=resolution,
+        default=camera_size_text(CameraConfig()),
+        help="frame WIDTHxHEIGHT of the simulated camera",
+    )
+    parser.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help=REMAP_HELP)
+    parser.set_defaults(func=_sim)
+
+
+def _remaps(args: argparse.Namespace) -> tuple[str, ...]:
+    bad = [r for r in args.remap if ":=" not in r]
+    if bad:
+        raise FsenavError(f"not a ROS remapping (NAME:=VALUE): {' '.join(bad)}")
+    return tuple(args.remap)
+
+
+def _run(args: argparse.Namespace) -> int:
+    remaps = _remaps(args)
+    try:
+        from fsenav.ros.node import run_node
+    except ImportError as err:
+        raise _no_ros(err) from err
+    camera = CameraConfig(normalize_depth=False).with_size(*args.size)
+    config = NodeConfig(
+        target=args.target,
+        method=args.method,
+        seg=args.seg,
+        checkpoint=args.checkpoint,
+        camera=camera,
+        seed=args.seed,
+    )
+    run_node(config, remaps)
+    return 0
+
+
+def _sim(args: argparse.Namespace) -> int:
+    remaps = _remaps(args)
+    try:
+        from fsenav.ros.sim import run_sim
+    except ImportError as err:
+        raise _no_ros(err) from err
+    config = SimNodeConfig(
+        split=args.split,
+        dataset_dir=args.dataset_dir,
+        episode=args.episode,
+        semantic=args.semantic,
+        camera=CameraConfig(normalize_depth=False).with_size(*args.size),
+    )
+    print(json.dumps(run_sim(config, remaps)))
+    return 0

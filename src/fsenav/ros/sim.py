@@ -1,0 +1,197 @@
+"""``fsenav ros sim``: an embedded-simulator episode played on the node's ROS topics.
+
+The simulator node publishes what a RealSense driver and a base's odometry would (the
+topics of :mod:`fsenav.ros.node`, odometry starting at the episode's start), the episode's
+target on ``/fsenav/target``, and then runs in lock-step: it publishes a frame, waits for
+``/fsenav/action``, applies it and publishes the next frame, until the episode ends. A frame
+left unanswered is published again (same stamp; the node answers a repeat with its last
+action), so a dropped message delays the episode rather than changing it.
+"""
+
+from __future__ import annotations
+
+import json
+import queue
+import time
+from typing import Any
+
+import numpy as np
+import rospy
+from nav_msgs.msg import Odometry
+from numpy.typing import NDArray
+from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Int32, String
+
+from fsenav.core.errors import FsenavError
+from fsenav.core.observations import CameraConfig
+from fsenav.eval.runner import resolve_split
+from fsenav.ros.config import SimNodeConfig
+from fsenav.ros.convert import PinholeCamera, odometry_from_gps_compass, quaternion_from_yaw
+from fsenav.ros.node import (
+    ACTION_TOPIC,
+    CAMERA_INFO_TOPIC,
+    DEPTH_TOPIC,
+    ODOM_TOPIC,
+    RGB_TOPIC,
+    SEMANTIC_TOPIC,
+    STATUS_TOPIC,
+    TARGET_TOPIC,
+)
+from fsenav.sim.env import EnvConfig, ObjectNavEnv
+
+METRIC_KEYS = ("success", "spl", "soft_spl", "distance_to_goal", "steps", "collisions")
+"""Habitat's metrics the simulator node reports at the end of the episode."""
+
+
+def _image(pixels: NDArray[Any], encoding: str, stamp: rospy.Time, frame_id: str) -> Image:
+    msg = Image()
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.height, msg.width = int(pixels.shape[0]), int(pixels.shape[1])
+    msg.encoding, msg.is_bigendian = encoding, 0
+    data = np.ascontiguousarray(pixels)
+    msg.step = int(data.nbytes // msg.height)
+    msg.data = data.tobytes()
+    return msg
+
+
+def camera_info_message(camera: CameraConfig) -> CameraInfo:
+    """The camera_info of fsenav's camera (no distortion, centred principal point)."""
+    pin = PinholeCamera.of(camera.intrinsics)
+    msg = CameraInfo()
+    msg.header.frame_id = "camera_color_optical_frame"
+    msg.width, msg.height = pin.width_px, pin.height_px
+    msg.distortion_model = "plumb_bob"
+    msg.D = [0.0] * 5
+    msg.K = [pin.fx_px, 0.0, pin.cx_px, 0.0, pin.fy_px, pin.cy_px, 0.0, 0.0, 1.0]
+    msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.P = [pin.fx_px, 0.0, pin.cx_px, 0.0, 0.0, pin.fy_px, pin.cy_px, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
+
+
+class SimNode:
+    """Publishers and subscribers of the simulator node (see the module docstring)."""
+
+    def __init__(self, config: SimNodeConfig) -> None:
+        self.config = config
+        self.rgb_pub = rospy.Publisher(RGB_TOPIC, Image, queue_size=2)
+        self.depth_pub = rospy.Publisher(DEPTH_TOPIC, Image, queue_size=2)
+        self.odom_pub = rospy.Publisher(ODOM_TOPIC, Odometry, queue_size=2)
+        self.info_pub = rospy.Publisher(CAMERA_INFO_TOPIC, CameraInfo, queue_size=1, latch=True)
+        self.target_pub = rospy.Publisher(TARGET_TOPIC, String, queue_size=1, latch=True)
+        self.semantic_pub = (
+            rospy.Publisher(SEMANTIC_TOPIC, Image, queue_size=2) if config.semantic else None
+        )
+        self.actions: queue.Queue[int] = queue.Queue()
+        self.status: dict[str, Any] = {}
+        self.action_sub = rospy.Subscriber(ACTION_TOPIC, Int32, self._on_action, queue_size=10)
+        rospy.Subscriber(STATUS_TOPIC, String, self._on_status, queue_size=10)
+
+    def _on_action(self, msg: Int32) -> None:
+        self.actions.put(int(msg.data))
+
+    def _on_status(self, msg: String) -> None:
+        try:
+            self.status = json.loads(msg.data)
+        except json.JSONDecodeError:
+            rospy.logerr("fsenav_sim: status is not JSON: %r", msg.data[:80])
+
+    def wait_for_node(self, category: str) -> None:
+        """Block until the node listens to every frame topic, publishes actions and says it
+        navigates towards ``category`` with the camera's intrinsics.
+
+        Raises:
+            FsenavError: not within ``connect_timeout_s``.
+        """
+        pubs = [self.rgb_pub, self.depth_pub, self.odom_pub]
+        if self.semantic_pub is not None:
+            pubs.append(self.semantic_pub)
+        deadline = time.monotonic() + self.config.connect_timeout_s
+        while not rospy.is_shutdown() and time.monotonic() < deadline:
+            ready = (
+                all(p.get_num_connections() > 0 for p in pubs)
+                and self.action_sub.get_num_connections() > 0
+                and self.status.get("target") == category
+                and self.status.get("mode") == "navigating"
+                and self.status.get("camera_info") is True
+            )
+            if ready:
+                return
+            time.sleep(0.05)
+        raise FsenavError(
+            f"no fsenav node ready within {self.config.connect_timeout_s:g} s "
+            f"(last status: {self.status or 'none'}); start one with `fsenav ros run`"
+        )
+
+    def publish_frame(self, obs: dict[str, NDArray[Any]], stamp: rospy.Time) -> None:
+        """The observation as the camera and odometry messages, all stamped ``stamp``."""
+        self.rgb_pub.publish(_image(obs["rgb"], "rgb8", stamp, "camera_color_optical_frame"))
+        depth = np.asarray(obs["depth"][..., 0], dtype=np.float32)
+        self.depth_pub.publish(_image(depth, "32FC1", stamp, "camera_color_optical_frame"))
+        if self.semantic_pub is not None:
+            ids = np.asarray(obs["semantic"][..., 0], dtype=np.int32)
+            self.semantic_pub.publish(_image(ids, "32SC1", stamp, "camera_color_optical_frame"))
+        pose = odometry_from_gps_compass(obs["gps"], float(obs["compass"][0]))
+        odom = Odometry()
+        odom.header.stamp, odom.header.frame_id = stamp, "odom"
+        odom.child_frame_id = "base_link"
+        odom.pose.pose.position.x, odom.pose.pose.position.y = pose.x_m, pose.y_m
+        q = odom.pose.pose.orientation
+        q.x, q.y, q.z, q.w = quaternion_from_yaw(pose.yaw_rad)
+        self.odom_pub.publish(odom)
+
+    def request_action(self, obs: dict[str, NDArray[Any]], stamp: rospy.Time) -> int:
+        """Publish the frame and wait for its action (publishing it again when unanswered).
+
+        Raises:
+            FsenavError: no action after ``max_repeats`` repeats, or ROS shut down.
+        """
+        while not self.actions.empty():  # a late answer to an earlier frame
+            self.actions.get_nowait()
+        for _ in range(self.config.max_repeats + 1):
+            self.publish_frame(obs, stamp)
+            try:
+                return self.actions.get(timeout=self.config.action_timeout_s)
+            except queue.Empty:
+                if rospy.is_shutdown():
+                    break
+                rospy.logwarn("fsenav_sim: no action within %g s", self.config.action_timeout_s)
+        raise FsenavError(f"the fsenav node did not answer (last status: {self.status})")
+
+
+def run_sim(config: SimNodeConfig, remappings: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Play one episode on ROS (node ``fsenav_sim``); returns its metrics and actions."""
+    dataset_dir, split = resolve_split(config.split, config.dataset_dir)
+    env = ObjectNavEnv.from_dataset(
+        dataset_dir, split, EnvConfig(camera=config.camera, semantic_sensor=config.semantic)
+    )
+    if not 0 <= config.episode < len(env.episodes):
+        raise FsenavError(f"--episode {config.episode} is outside 0..{len(env.episodes) - 1}")
+    rospy.init_node("fsenav_sim", argv=["fsenav_sim", *remappings])
+    node = SimNode(config)
+    obs, info = env.reset(options={"episode_index": config.episode})
+    episode = env.episode
+    node.info_pub.publish(camera_info_message(config.camera))
+    node.target_pub.publish(String(episode.object_category))
+    node.wait_for_node(episode.object_category)
+    actions: list[int] = []
+    start = time.perf_counter()
+    last = rospy.Time(0)
+    while True:
+        stamp = rospy.Time.now()
+        if stamp <= last:  # simulated or coarse clocks: stamps must still increase
+            stamp = last + rospy.Duration(0, 1000)
+        last = stamp
+        action = node.request_action(obs, stamp)
+        actions.append(action)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    env.close()
+    return {
+        "episode_id": episode.episode_id,
+        "object_category": episode.object_category,
+        **{k: info[k] for k in METRIC_KEYS},
+        "path_length_m": info["path_length_m"],
+        "seconds": round(time.perf_counter() - start, 2),
+        "actions": actions,
+    }
