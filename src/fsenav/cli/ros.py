@@ -10,11 +10,16 @@ import argparse
 import json
 from pathlib import Path
 
-from fsenav.cli.common import SubParsers, add_field, camera_size_text, resolution
+from fsenav.cli.common import (
+    SubParsers,
+    add_field,
+    camera_size_text,
+    config_default,
+    resolution,
+)
 from fsenav.cli.evaluate import add_seg_argument
 from fsenav.core.categories import GOAL_CATEGORIES
 from fsenav.core.errors import FsenavError
-from fsenav.core.observations import CameraConfig
 from fsenav.eval.methods import METHODS
 from fsenav.ros.config import NodeConfig, SimNodeConfig
 
@@ -47,7 +52,7 @@ def _register_run(sub: SubParsers) -> None:
     parser.add_argument(
         "--size",
         type=resolution,
-        default=camera_size_text(CameraConfig()),
+        default=camera_size_text(config_default(NodeConfig, "camera")),
         help="frame WIDTHxHEIGHT of the agent's camera (incoming frames are resampled to it)",
     )
     parser.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help=REMAP_HELP)
@@ -67,7 +72,7 @@ def _register_sim(sub: SubParsers) -> None:
     parser.add_argument(
         "--size",
         type=resolution,
-        default=camera_size_text(CameraConfig()),
+        default=camera_size_text(config_default(SimNodeConfig, "camera")),
         help="frame WIDTHxHEIGHT of the simulated camera",
     )
     parser.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help=REMAP_HELP)
@@ -87,7 +92,7 @@ def _run(args: argparse.Namespace) -> int:
         from fsenav.ros.node import run_node
     except ImportError as err:
         raise _no_ros(err) from err
-    camera = CameraConfig(normalize_depth=False).with_size(*args.size)
+    camera = config_default(NodeConfig, "camera").with_size(*args.size)
     config = NodeConfig(
         target=args.target,
         method=args.method,
@@ -111,7 +116,7 @@ def _sim(args: argparse.Namespace) -> int:
         dataset_dir=args.dataset_dir,
         episode=args.episode,
         semantic=args.semantic,
-        camera=CameraConfig(normalize_depth=False).with_size(*args.size),
+        camera=config_default(SimNodeConfig, "camera").with_size(*args.size),
     )
     print(json.dumps(run_sim(config, remaps)))
     return 0
