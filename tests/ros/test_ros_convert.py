@@ -59,6 +59,12 @@ def test_odometry_from_gps_compass_round_trips_exactly_from_the_origin() -> None
     assert back.tolist() == gps.tolist() and compass[0] == np.float32(0.5)
 
 
+def test_a_map_frame_point_is_placed_in_the_odometry_frame_by_the_start_pose() -> None:
+    """From a start at (1, 2) facing +y, 3 m forward and 1 m left is (0, 5) in odometry."""
+    x, y = PlanarPose(1.0, 2.0, math.pi / 2).compose(3.0, 1.0)
+    assert (x, y) == pytest.approx((0.0, 5.0), abs=1e-12)
+
+
 def test_yaw_and_quaternion_round_trip_and_a_zero_quaternion_is_refused() -> None:
     """Yaw -> quaternion -> yaw keeps the angle; a zero or NaN quaternion is a FrameError."""
     for yaw in (-3.0, -0.4, 0.0, 1.2, 3.1):

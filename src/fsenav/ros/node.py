@@ -162,6 +162,8 @@ class FsenavNode:
                 self._step(rgb, depth, odom, semantic[0] if semantic else None)
             except (FrameError, ObservationFieldError) as err:
                 self._error("frame", err)
+            except Exception as err:  # the robot's node must outlive a failed step
+                self._error("agent", err)
             self._publish_status()
 
     def _on_timer(self, event: Any) -> None:
