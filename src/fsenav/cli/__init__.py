@@ -2,7 +2,8 @@
 
 Each subcommand lives in its own module with a ``register(subparsers)`` function that adds
 its parser and sets ``func`` (taking the parsed namespace, returning an exit code). The
-list in :func:`_subcommands` is the only registry. Every parser is a
+table :data:`fsenav.cli.commands.COMMANDS` is the only registry; only the module of the
+subcommand being run is imported. Every parser is a
 :class:`fsenav.cli.common.Parser`: ``--help`` shows each default (taken from the library's
 configs) and a usage error is one line with exit code 2.
 """
@@ -10,65 +11,53 @@ configs) and a usage error is one line with exit code 2.
 from __future__ import annotations
 
 import argparse
+import importlib
 import signal
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
-from fsenav.cli.common import Parser, SubParsers
+from fsenav.cli.commands import COMMANDS
+from fsenav.cli.common import Parser
 from fsenav.core.errors import FsenavError
 
-Register = Callable[[SubParsers], None]
+ALL = None
+"""``build_parser(only=ALL)``: every subcommand's full parser."""
 
 
-def _subcommands() -> list[Register]:
-    # Imported here so that one broken module names itself.
-    from fsenav.cli import (
-        bench,
-        curves,
-        dataset,
-        decisions,
-        demo,
-        evaluate,
-        headroom,
-        report,
-        ros,
-        seg,
-        train,
-        view,
-    )
+def build_parser(only: str | None = ALL) -> argparse.ArgumentParser:
+    """The ``fsenav`` parser: every subcommand's full parser, or only that of ``only``.
 
-    return [
-        demo.register,
-        dataset.register,
-        view.register,
-        evaluate.register,
-        train.register,
-        curves.register,
-        headroom.register,
-        decisions.register,
-        report.register,
-        bench.register,
-        seg.register,
-        ros.register,
-    ]
-
-
-def build_parser() -> argparse.ArgumentParser:
+    The others are then listed by their one-line help alone, so ``fsenav --help`` and
+    ``fsenav eval ...`` import nothing of the other subcommands (their modules import torch,
+    sb3 and the simulator); ``only=""`` lists them all that way.
+    """
     parser = Parser(
         prog="fsenav",
         description="Frontier Semantic Exploration for visual target navigation.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for register in _subcommands():
-        register(sub)
+    for name, command in COMMANDS.items():
+        if only is ALL or name == only:
+            # Imported here so that one broken module names itself.
+            module = importlib.import_module(f"fsenav.cli.{command.module}")
+            module.register(sub)
+        else:
+            sub.add_parser(name, help=command.help, add_help=False)
     return parser
+
+
+def _command_of(argv: Sequence[str]) -> str:
+    """The subcommand ``argv`` names ("" if none: the top-level options alone)."""
+    first = next((a for a in argv if not a.startswith("-")), "")
+    return first if first in COMMANDS else ""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fsenav`` console script."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=_command_of(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as done:  # --help (0) or a usage error (2), already printed

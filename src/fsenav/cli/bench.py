@@ -11,6 +11,7 @@ from fsenav.bench.policy_bench import benchmark_policy
 from fsenav.bench.seg_bench import benchmark_segmenter
 from fsenav.bench.sim_bench import SimBenchConfig
 from fsenav.bench.train_bench import TrainBenchConfig
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
     add_field,
@@ -28,7 +29,7 @@ NET_PRESETS = ("cpu", "paper")
 
 
 def register(sub: SubParsers) -> None:
-    parser = sub.add_parser("bench", help="measure speed (medians) on this machine")
+    parser = sub.add_parser("bench", help=command_help("bench"))
     targets = parser.add_subparsers(dest="bench_target", required=True, metavar="TARGET")
     sim = targets.add_parser("sim", help="house generation, rendering, env.step")
     add_field(sim, "--houses", SimBenchConfig, "houses", type=positive_int)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import SubParsers
 from fsenav.core.errors import FsenavError
 
@@ -12,7 +13,7 @@ from fsenav.core.errors import FsenavError
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser(
         "curves",
-        help="plot the learning curves of `fsenav train` runs",
+        help=command_help("curves"),
         description="One run: RUN/curves.png; several: shared axes, written to --out.",
     )
     parser.add_argument("runs", type=Path, nargs="+", metavar="RUN", help="training folders")

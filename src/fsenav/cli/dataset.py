@@ -9,11 +9,12 @@ from typing import Any
 
 from tqdm import tqdm
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import SubParsers, add_world_argument, positive_int
 
 
 def register(sub: SubParsers) -> None:
-    parser = sub.add_parser("dataset", help="generate houses and ObjectNav episode files")
+    parser = sub.add_parser("dataset", help=command_help("dataset"))
     verbs = parser.add_subparsers(dest="dataset_command", required=True, metavar="VERB")
 
     gen = verbs.add_parser(

@@ -12,6 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import SubParsers, param_default
 from fsenav.core.errors import FsenavError
 from fsenav.rl.imitation import load_shards
@@ -20,7 +21,7 @@ from fsenav.rl.imitation import load_shards
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser(
         "decisions",
-        help="score exported policies, top-1 and random on collected oracle decisions",
+        help=command_help("decisions"),
         description="Matches with the oracle and regret (metres beyond the best valid "
         "candidate's goal distance) on the shards FIRST..LAST of OUT/imitation.",
     )

@@ -11,6 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import SubParsers, add_field, camera_size_text, positive_int, resolution
 from fsenav.cli.evaluate import add_agent_arguments, add_seg_argument, agent_config
 from fsenav.core.observations import CameraConfig
@@ -20,9 +21,7 @@ from fsenav.eval.methods import METHODS
 
 
 def register(sub: SubParsers) -> None:
-    parser = sub.add_parser(
-        "demo", help="run the agent on a val episode; write video, maps, metrics"
-    )
+    parser = sub.add_parser("demo", help=command_help("demo"))
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     add_field(parser, "--method", AgentDemoConfig, "method", help=f"one of: {', '.join(METHODS)}")
     add_seg_argument(parser, AgentDemoConfig)

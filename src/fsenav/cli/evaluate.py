@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 from fsenav.agent import AgentConfig
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import SubParsers, add_field, positive_int
 from fsenav.eval.methods import METHODS
 from fsenav.eval.runner import EvalConfig
@@ -18,7 +19,7 @@ from fsenav.verification import VerifyConfig
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser(
         "eval",
-        help="evaluate a method: OUT/episodes.jsonl, OUT/summary.json, OUT/results.md",
+        help=command_help("eval"),
         description="Resumable: episodes already in OUT/episodes.jsonl are skipped.",
     )
     parser.add_argument("--method", required=True, help=f"one of: {', '.join(METHODS)}")

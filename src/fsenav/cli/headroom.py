@@ -9,6 +9,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
     add_field,
@@ -24,7 +25,7 @@ from fsenav.rl.headroom import HeadroomConfig, run_headroom
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser(
         "headroom",
-        help="top-1 / random / oracle frontier choosers: what a global policy can win in a world",
+        help=command_help("headroom"),
         description=(
             "Plays the global-policy training env (ground-truth segmentation, 160x120) with "
             "three fixed choosers of the long-term frontier: top1 (best cost-utility), random "

@@ -7,14 +7,13 @@ import argparse
 import json
 from pathlib import Path
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import SubParsers
 from fsenav.core.errors import FsenavError
 
 
 def register(sub: SubParsers) -> None:
-    parser = sub.add_parser(
-        "report", help="compare eval runs (their summary.json) in one table with the paper's"
-    )
+    parser = sub.add_parser("report", help=command_help("report"))
     parser.add_argument("runs", type=Path, nargs="+", help="output folders of `fsenav eval`")
     parser.add_argument("--out", type=Path, help="also write the table to this Markdown file")
     parser.set_defaults(func=_report)

@@ -10,6 +10,7 @@ import argparse
 import json
 from pathlib import Path
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
     add_field,
@@ -27,7 +28,7 @@ REMAP_HELP = "ROS remappings NAME:=VALUE, e.g. /odom:=/odometry/filtered"
 
 
 def register(sub: SubParsers) -> None:
-    parser = sub.add_parser("ros", help="the agent on ROS 1: `ros run` (node), `ros sim` (episode)")
+    parser = sub.add_parser("ros", help=command_help("ros"))
     ros_sub = parser.add_subparsers(dest="ros_command", required=True, metavar="COMMAND")
     _register_run(ros_sub)
     _register_sim(ros_sub)

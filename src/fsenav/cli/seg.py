@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     RawDescriptionHelpFormatter,
     SubParsers,
@@ -38,7 +39,7 @@ TRAIN_PRESETS = ("cpu", "paper", "debug")
 def register(subparsers: SubParsers) -> None:
     """Add ``seg`` with its ``dataset``, ``train`` and ``eval`` subcommands."""
     parser = subparsers.add_parser(
-        "seg", help="semantic segmentation: data, training, evaluation", description=__doc__,
+        "seg", help=command_help("seg"), description=__doc__,
         formatter_class=RawDescriptionHelpFormatter,
     )  # fmt: skip
     sub = parser.add_subparsers(dest="seg_command", required=True, metavar="SUBCOMMAND")

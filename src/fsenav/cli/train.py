@@ -7,6 +7,7 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
     add_field,
@@ -27,7 +28,7 @@ PRESETS: tuple[EnvPreset, ...] = ("paper", "cpu", "debug")
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser(
         "train",
-        help="train fse / semexp / fse-no-frontier-map (MaskablePPO)",
+        help=command_help("train"),
         description=(
             "Writes OUT/checkpoints (resumable), OUT/logs (TensorBoard), OUT/policy.pt (fp16 "
             "export) and OUT/curves.png. Frames are low-level simulator steps."

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
     add_world_argument,
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
 def register(sub: SubParsers) -> None:
     parser = sub.add_parser(
         "view",
-        help="write a top-down house map and RGB / depth / semantic frames as PNG",
+        help=command_help("view"),
         description=(
             "Pick a house by generator seed (--house-seed), a .glb file (--scene), or an "
             "episode of a dataset (--dataset-dir DIR --split NAME [--episode K])."
