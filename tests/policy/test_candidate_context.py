@@ -4,7 +4,7 @@ which candidate lies beside the goal's furniture, and it round-trips through che
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -157,7 +157,9 @@ def test_the_head_is_refused_where_there_are_no_frontier_channels() -> None:
         TrainConfig(method=base.method, preset="debug", env=base.env, net=NET)
 
 
-def test_training_with_the_head_clones_runs_ppo_and_resumes(tmp_path: Path) -> None:
+def test_training_with_the_head_clones_runs_ppo_and_resumes(
+    tmp_path: Path, warm_start_config: Callable[[int], TrainConfig]
+) -> None:
     """MaskablePPO builds, saves and reloads the head's policy class; a resume without the
     flag is refused rather than silently mixing networks."""
     from dataclasses import replace
@@ -166,15 +168,7 @@ def test_training_with_the_head_clones_runs_ppo_and_resumes(tmp_path: Path) -> N
 
     from fsenav.rl.train import train
 
-    base = TrainConfig.from_preset(
-        "fse",
-        "debug",
-        frames=40,
-        workers=1,
-        out_dir=str(tmp_path),
-        progress=False,
-        imitation=ImitationConfig(decisions=6, epochs=1),
-    )
+    base = warm_start_config(1)
     config = replace(base, net=base.net.with_context_radii((1, 3, 8)))
     state = train(config)
     resumed = train(replace(config, frames=80), resume=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -173,22 +174,16 @@ def test_shards_resume_where_the_collection_stopped(
     assert np.array_equal(first.label, again.label)  # the lost shard replays identically
 
 
-def test_training_with_a_warm_start_writes_its_report(tmp_path: Path) -> None:
+def test_training_with_a_warm_start_writes_its_report(
+    tmp_path: Path, warm_start_config: Callable[[int], TrainConfig]
+) -> None:
     """`train` with imitation clones first (report with both accuracies), then runs PPO to
     the frame budget and exports; a resume does not collect again."""
     import json
 
     from fsenav.rl.train import train
 
-    cfg = TrainConfig.from_preset(
-        "fse",
-        "debug",
-        frames=40,
-        workers=1,
-        out_dir=str(tmp_path),
-        progress=False,
-        imitation=ImitationConfig(decisions=6, epochs=2),
-    )
+    cfg = warm_start_config(2)
     state = train(cfg)
     report = json.loads((tmp_path / "imitation" / "report.json").read_text())
     assert report["decisions"] >= 6 and 0.0 <= report["accuracy"] <= 1.0

@@ -1,0 +1,30 @@
+"""Fixtures shared across test folders."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from fsenav.rl.imitation import ImitationConfig
+from fsenav.rl.train import TrainConfig
+
+
+@pytest.fixture
+def warm_start_config(tmp_path: Path) -> Callable[[int], TrainConfig]:
+    """A tiny fse training run into ``tmp_path``: debug preset, one worker, 40 frames after an
+    oracle warm start of 6 decisions cloned for the given number of epochs."""
+
+    def make(epochs: int) -> TrainConfig:
+        return TrainConfig.from_preset(
+            "fse",
+            "debug",
+            frames=40,
+            workers=1,
+            out_dir=str(tmp_path),
+            progress=False,
+            imitation=ImitationConfig(decisions=6, epochs=epochs),
+        )
+
+    return make
