@@ -64,6 +64,11 @@ def test_an_evaluation_writes_and_sums_each_episodes_outcome(tmp_path: Path) -> 
         "stuck_steps": 50,
     }
     assert "## Outcomes" in (tmp_path / "results.md").read_text()
+    per_category = summary["outcomes_per_category"]
+    assert set(per_category) == {r["object_category"] for r in records}
+    summed = {k: sum(c["counts"][k] for c in per_category.values()) for k in counts}
+    assert summed == counts
+    assert "## Outcomes per category" in (tmp_path / "results.md").read_text()
 
 
 def test_an_agent_without_a_map_has_no_seen_flag(tmp_path: Path) -> None:

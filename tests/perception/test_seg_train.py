@@ -20,6 +20,7 @@ from fsenav.perception.seg_train import (
     class_weights,
     confusion_matrix,
     evaluate,
+    false_positive_categories,
     iou_from_confusion,
     predict_labels,
     train,
@@ -171,7 +172,7 @@ def test_cli_train_then_eval_prints_json_last(
     assert code == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     report = json.loads(last)
-    assert {"miou", "miou_goal", "per_category_iou"} <= set(report)
+    assert {"miou", "miou_goal", "per_category_iou", "false_positive_rate"} <= set(report)
     assert set(report["per_category_iou"]) >= set(GOAL_CATEGORIES)
     assert report["frames"] == 12
 
@@ -184,3 +185,31 @@ def test_cli_eval_of_an_unknown_split_is_a_user_error(tmp_path: Path) -> None:
     except FsenavError as err:  # the local parser does not turn errors into exit codes
         code = err.exit_code
     assert code == 2
+
+
+def test_false_positive_frames_count_blobs_on_other_classes() -> None:
+    """A 100x100 frame (min blob 20 px): 20 chair pixels on the floor make it a chair false
+    positive, 19 do not; chair predicted on true chair pixels is never a false positive."""
+    label = np.zeros((100, 100), np.uint8)
+    label[:50, :50] = 1  # a true chair
+    pred = label.copy()
+    assert false_positive_categories(pred, label) == []
+    pred[90, 0:19] = 1  # 19 chair pixels on background
+    assert false_positive_categories(pred, label) == []
+    pred[91, 0] = 1  # the 20th
+    assert false_positive_categories(pred, label) == ["chair"]
+    pred[60:65, 60:64] = 5  # 20 toilet pixels on background
+    assert false_positive_categories(pred, label) == ["chair", "toilet"]
+
+
+def test_evaluate_reports_false_positive_rates_per_goal_category(
+    synthetic_frames: Callable[..., FrameBatch],
+) -> None:
+    """The ground-truth segmenter has no false-positive frame; the JSON carries every goal."""
+    result = evaluate(GroundTruthSegmenter(), [synthetic_frames(4)])
+    report = result.to_json_dict()
+    assert report["false_positive_frames"] == dict.fromkeys(GOAL_CATEGORIES, 0)
+    assert report["false_positive_rate"] == dict.fromkeys(GOAL_CATEGORIES, 0.0)
+    counted = iou_from_confusion(np.zeros((K, K), np.int64), 4, {"tv": 1})
+    assert counted.false_positive_rate()["tv"] == pytest.approx(0.25)
+    assert counted.false_positive_rate()["bed"] == 0.0

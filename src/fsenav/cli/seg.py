@@ -214,8 +214,12 @@ def run_eval(args: argparse.Namespace) -> int:
     report = result.to_json_dict()
     report.update({"split": str(args.split), "segmenter": spec})
     if not args.json:
+        rates = report["false_positive_rate"]
+        print(f"{'category':>14}  IoU    false-positive frames")
         for name, iou in report["per_category_iou"].items():
-            print(f"{name:>14}  {'-' if iou is None else f'{iou:.3f}'}")
+            rate = rates.get(name)
+            fp = "" if rate is None else f"  {rate:.3f}"
+            print(f"{name:>14}  {'-' if iou is None else f'{iou:.3f}'}{fp}")
         print(f"mIoU {report['miou']}  goal mIoU {report['miou_goal']}  ({result.frames} frames)")
     else:
         print(json.dumps(report))

@@ -48,7 +48,7 @@ def wilson_interval(successes: float, n: int) -> Interval:
     """95% Wilson score interval of a proportion ``successes / n`` (scipy's ``binomtest``).
 
     ``successes`` is a whole count (a sum of 0/1 outcomes, possibly as a float); ``n = 0``
-    gives NaNs. X
+    gives NaNs.
 
     Raises:
         ValueError: ``successes`` is not a whole number in ``[0, n]``.
@@ -117,12 +117,19 @@ def _shared_numeric_keys(records: Sequence[Mapping[str, Any]]) -> set[str]:
     return keys - {"episode_id", "seed"}
 
 
-def summarize_by(records: Sequence[Mapping[str, Any]], key: str) -> dict[str, dict[str, Any]]:
-    """:func:`summarize` per distinct value of ``key`` (e.g. ``object_category``), sorted."""
+def group_records(
+    records: Sequence[Mapping[str, Any]], key: str
+) -> dict[str, list[Mapping[str, Any]]]:
+    """Records per distinct value of ``key`` (as a string), values sorted, order kept within."""
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for r in records:
         groups.setdefault(str(r[key]), []).append(r)
-    return {name: summarize(groups[name]) for name in sorted(groups)}
+    return {name: groups[name] for name in sorted(groups)}
+
+
+def summarize_by(records: Sequence[Mapping[str, Any]], key: str) -> dict[str, dict[str, Any]]:
+    """:func:`summarize` per distinct value of ``key`` (e.g. ``object_category``), sorted."""
+    return {name: summarize(group) for name, group in group_records(records, key).items()}
 
 
 def _cell(summary: Mapping[str, Any], key: str, digits: int) -> str:

@@ -52,6 +52,7 @@ from fsenav.eval.outcomes import (
     verification_summary,
 )
 from fsenav.eval.report import (
+    group_records,
     markdown_table,
     outcome_table,
     summarize,
@@ -431,6 +432,8 @@ def write_summary(
     summary["per_category"] = summarize_by(records, "object_category")
     summary.update(failure_counts(records))
     summary["outcomes"] = outcome_summary(records)
+    by_category = group_records(records, "object_category")
+    summary["outcomes_per_category"] = {c: outcome_summary(r) for c, r in by_category.items()}
     verification = verification_summary(records)
     if verification is not None:
         summary["verification"] = verification
@@ -448,6 +451,9 @@ def write_summary(
     table = markdown_table({config.method: summary}, extra_columns=("success_no_stop",))
     per_cat = markdown_table(summary["per_category"], first_column="category")
     outcomes = outcome_table({config.method: outcome_counts(records)})
+    outcomes_per_cat = outcome_table(
+        {c: outcome_counts(r) for c, r in by_category.items()}, first_column="category"
+    )
     note = (
         "\nSR, SPL, SoftSPL and DTG follow Habitat (success = STOP within 0.1 m of a goal view "
         "point), with 95% intervals (Wilson for SR, normal for the rest). `success_no_stop` is "
@@ -455,7 +461,10 @@ def write_summary(
         "Outcomes: one class per episode, the first that holds in column order "
         "(`fsenav.eval.outcomes`).\n"
     )
-    text = title + table + "\n## Per category\n\n" + per_cat + "\n## Outcomes\n\n" + outcomes
+    text = (
+        title + table + "\n## Per category\n\n" + per_cat + "\n## Outcomes\n\n" + outcomes
+        + "\n## Outcomes per category\n\n" + outcomes_per_cat
+    )  # fmt: skip
     if verification is not None:
         text += "\n## Verification before STOP\n\n" + verification_table({config.method: summary})
     write_text_atomic(config.out_dir / TABLE_FILE, text + note)

@@ -17,7 +17,10 @@ Evaluation (:func:`evaluate`): any :class:`~fsenav.perception.segmenter.Segmente
 frames; a pixel's prediction is the highest-scoring category, or background where every score
 is 0 (what the mapper sees after the confidence threshold). IoU per category from the summed
 confusion matrix; ``miou`` averages over categories present in the ground truth, ``miou_goal``
-over the goal categories among them.
+over the goal categories among them. A frame is a *false positive* of a goal category when at
+least :data:`FALSE_POSITIVE_MIN_SHARE` of its pixels are predicted as that category where the
+ground truth is something else: the per-frame rate of such frames is what can put a wrong goal on
+the map (an IoU averages those pixels away among the frame's true ones).
 """
 
 from __future__ import annotations
@@ -381,6 +384,11 @@ def _loop(run: _Run, writer: Any, bar: Any, start: float) -> None:
 
 # ----------------------------------------------------------------------------- evaluation
 
+FALSE_POSITIVE_MIN_SHARE = 0.002
+"""Share of a frame's pixels (38 at 160x120, ~a 6x6 blob) predicted as a goal category on
+ground truth of another class that makes the frame a false positive of that category: about
+the smallest blob whose depth points pass the mapper's per-frame evidence minimum."""
+
 
 @dataclass(frozen=True)
 class SegEvalResult:
@@ -395,6 +403,15 @@ class SegEvalResult:
     per_category_iou: dict[str, float | None]
     """IoU of every category; None where the category is absent from the ground truth."""
     frames: int
+    false_positive_frames: dict[str, int] = field(default_factory=dict)
+    """Per goal category, the frames that are false positives of it (module docstring)."""
+
+    def false_positive_rate(self) -> dict[str, float | None]:
+        """Per goal category, false-positive frames over all frames (None without frames)."""
+        return {
+            name: (self.false_positive_frames.get(name, 0) / self.frames if self.frames else None)
+            for name in GOAL_CATEGORIES
+        }
 
     def to_json_dict(self) -> dict[str, Any]:
         def clean(v: float) -> float | None:
@@ -408,6 +425,12 @@ class SegEvalResult:
                 k: None if v is None else round(v, 4) for k, v in self.per_category_iou.items()
             },
             "frames": self.frames,
+            "false_positive_frames": {
+                n: self.false_positive_frames.get(n, 0) for n in GOAL_CATEGORIES
+            },
+            "false_positive_rate": {
+                k: None if v is None else round(v, 4) for k, v in self.false_positive_rate().items()
+            },
         }
 
 
@@ -419,7 +442,24 @@ def confusion_matrix(
     return np.bincount(flat, minlength=num_classes * num_classes).reshape(num_classes, -1)
 
 
-def iou_from_confusion(confusion: NDArray[np.int64], frames: int = 0) -> SegEvalResult:
+def false_positive_categories(
+    pred: NDArray[np.integer],
+    label: NDArray[np.integer],
+    min_share: float = FALSE_POSITIVE_MIN_SHARE,
+) -> list[str]:
+    """The goal categories of which the frame (pred, label: (H, W) class ids) is a false
+    positive: at least ``min_share`` of its pixels predicted as the category on another class."""
+    min_pixels = max(1, math.ceil(min_share * pred.size))
+    wrong = pred != label
+    counts = np.bincount(pred[wrong].reshape(-1).astype(np.int64), minlength=NUM_CLASSES)
+    return [n for n in GOAL_CATEGORIES if counts[CATEGORIES.index(n) + 1] >= min_pixels]
+
+
+def iou_from_confusion(
+    confusion: NDArray[np.int64],
+    frames: int = 0,
+    false_positive_frames: dict[str, int] | None = None,
+) -> SegEvalResult:
     """IoU per category (class ids 1..C), ``miou`` over present ones, ``miou_goal`` likewise."""
     tp = np.diag(confusion).astype(np.float64)
     gt = confusion.sum(axis=1).astype(np.float64)
@@ -436,6 +476,7 @@ def iou_from_confusion(confusion: NDArray[np.int64], frames: int = 0) -> SegEval
         pixel_accuracy=float(tp.sum() / total) if total else float("nan"),
         per_category_iou=per,
         frames=frames,
+        false_positive_frames=dict(false_positive_frames or {}),
     )
 
 
@@ -474,10 +515,14 @@ def evaluate(
 ) -> SegEvalResult:
     """IoU of ``segmenter`` on labelled frames (see the module docstring for the rules)."""
     confusion = np.zeros((NUM_CLASSES, NUM_CLASSES), np.int64)
+    false_positives = dict.fromkeys(GOAL_CATEGORIES, 0)
     count = 0
     for frames in tqdm(batches, unit="house", disable=not progress):
         for k in range(len(frames)):
             scores = segmenter.segment(frame_observations(frames, k, depth))
-            confusion += confusion_matrix(predict_labels(scores), frames.label[k])
+            pred = predict_labels(scores)
+            confusion += confusion_matrix(pred, frames.label[k])
+            for name in false_positive_categories(pred, frames.label[k]):
+                false_positives[name] += 1
             count += 1
-    return iou_from_confusion(confusion, count)
+    return iou_from_confusion(confusion, count, false_positives)
