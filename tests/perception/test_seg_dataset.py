@@ -124,3 +124,40 @@ def test_object_views_face_an_object_from_a_useful_distance() -> None:
         facing = (-math.sin(heading), -math.cos(heading))
         cos_angle = (facing[0] * dx + facing[1] * dz) / math.hypot(dx, dz)
         assert cos_angle >= math.cos(math.radians(20.0)) - 1e-9
+
+
+def test_close_views_stand_half_a_metre_to_one_and_a_half_from_the_object() -> None:
+    """close_fraction adds views 0.5-1.5 m from an object after the other kinds, so the
+    walks and farther object views drawn before them are the same poses as without."""
+    nav = CorridorNav()
+    centre = np.array([[0.5, 0.0]])
+    without = sample_poses(nav, np.random.default_rng(2), 10, 0.2, 2, 0.4, centre)
+    with_close = sample_poses(nav, np.random.default_rng(2), 10, 0.2, 2, 0.4, centre, 0.4)
+    for (p0, h0), (p1, h1) in zip(without[:6], with_close[:6], strict=True):
+        np.testing.assert_array_equal(p0, p1)
+        assert h0 == h1
+    for pos, _ in with_close[6:]:
+        assert 0.5 <= math.hypot(centre[0, 0] - pos[0], centre[0, 1] - pos[2]) <= 1.5
+
+
+def test_worlds_are_taken_in_turn_and_checked() -> None:
+    """worlds=(simple, zoned): the split's 1st and 3rd houses are simple, the 2nd zoned; an
+    unknown world or too many fractions are DatasetErrors; the default leaves meta.json as
+    it was (older folders resume)."""
+    from fsenav.perception.seg_dataset import _meta, house_world, split_house_seeds
+    from fsenav.sim.houses import WORLDS
+
+    config = SegDatasetConfig(num_houses=3, worlds=("simple", "zoned"))
+    seeds = split_house_seeds("train", 3)
+    assert [house_world(config, s) for s in seeds] == [
+        WORLDS["simple"],
+        WORLDS["zoned"],
+        WORLDS["simple"],
+    ]
+    assert "worlds" not in _meta(SegDatasetConfig())["config"]
+    assert "close_fraction" not in _meta(SegDatasetConfig())["config"]
+    assert _meta(config)["config"]["worlds"] == ["simple", "zoned"]
+    with pytest.raises(DatasetError, match="unknown world 'mars'"):
+        SegDatasetConfig(worlds=("mars",))
+    with pytest.raises(DatasetError, match="sum to <= 1"):
+        SegDatasetConfig(walk_fraction=0.4, object_fraction=0.3, close_fraction=0.4)

@@ -27,6 +27,19 @@ def test_cpu_preset_maps_a_processing_frame_to_per_pixel_logits() -> None:
     assert count_parameters(model) < 2_000_000
 
 
+def test_cpu_large_preset_is_wider_and_deeper_but_stays_small() -> None:
+    """cpu-large: 2.4x the cpu preset's parameters (1.88 M, under 4 MB in fp16), the same
+    per-pixel logits at 160x120."""
+    small = count_parameters(RedNet(RedNetConfig.preset("cpu")))
+    model = RedNet(RedNetConfig.preset("cpu-large")).eval()
+    large = count_parameters(model)
+    assert large == 1_883_561 and 2.3 < large / small < 2.5
+    with torch.no_grad():
+        out = model(torch.rand(1, 3, 120, 160), 5 * torch.rand(1, 1, 120, 160))
+    assert out.shape == (1, NUM_CATEGORIES + 1, 120, 160)
+    assert RedNetConfig.from_dict(RedNetConfig.preset("cpu-large").to_dict()).name == "cpu-large"
+
+
 def test_paper_preset_has_resnet50_sized_encoders_and_runs() -> None:
     """The paper preset (two bottleneck 3-4-6-3 encoders) builds and runs on a small input."""
     config = RedNetConfig.preset("paper")

@@ -27,6 +27,9 @@ from fsenav.core.errors import FsenavError
 from fsenav.rl.global_env import GlobalEnvConfig
 
 NET_PRESETS = ("cpu", "paper")
+"""Presets of the global policy's network and env."""
+SEG_PRESETS = ("cpu", "cpu-large", "paper")
+"""Presets of the segmenter's network (:meth:`fsenav.perception.rednet.RedNetConfig.preset`)."""
 
 
 def register(sub: SubParsers) -> None:
@@ -48,7 +51,7 @@ def register(sub: SubParsers) -> None:
     seg.add_argument(
         "--preset",
         default=param_default(benchmark_segmenter, "preset"),
-        choices=NET_PRESETS,
+        choices=SEG_PRESETS,
         help="network preset",
     )
     width, height = (param_default(benchmark_segmenter, k) for k in ("width_px", "height_px"))

@@ -33,7 +33,7 @@ from fsenav.perception.seg_dataset import SegDatasetConfig
 from fsenav.perception.seg_train import SegTrainConfig
 from fsenav.perception.segmenter import load_segmenter
 
-TRAIN_PRESETS = ("cpu", "paper", "debug")
+TRAIN_PRESETS = ("cpu", "cpu-large", "paper", "debug")
 
 
 def register(subparsers: SubParsers) -> None:
@@ -57,6 +57,18 @@ def _add_render_args(p: argparse.ArgumentParser, houses: int, frames: int) -> No
         "--size", type=resolution, default=size_text(width, height), help="frame size WxH"
     )
     add_field(p, "--seed", SegDatasetConfig, "seed", type=int, help="seed of the camera poses")
+    add_field(p, "--close-fraction", SegDatasetConfig, "close_fraction", type=float)
+    p.add_argument(
+        "--worlds",
+        type=_world_list,
+        default=",".join(config_default(SegDatasetConfig, "worlds")),
+        help="house generators taken in turn, comma-separated (e.g. simple,zoned,homes)",
+    )
+
+
+def _world_list(text: str) -> tuple[str, ...]:
+    """``simple,zoned`` -> ``("simple", "zoned")``; the config checks the names."""
+    return tuple(w.strip() for w in text.split(",") if w.strip())
 
 
 def _add_dataset(sub: Any) -> None:
@@ -138,6 +150,8 @@ def _dataset_config(args: argparse.Namespace) -> SegDatasetConfig:
         width_px=w,
         height_px=h,
         seed=args.seed,
+        close_fraction=args.close_fraction,
+        worlds=_world_list(args.worlds) if isinstance(args.worlds, str) else args.worlds,
     )
 
 

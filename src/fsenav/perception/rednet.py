@@ -15,6 +15,9 @@ Presets (:meth:`RedNetConfig.preset`):
 
 * ``cpu``: basic residual blocks with widths 16-32-64-128, one block per stage; meant for
   160x120 input on a 2-core CPU (see :func:`fsenav.bench.seg_bench.benchmark_segmenter`).
+* ``cpu-large``: the same blocks, wider (24-48-96-160) and two per stage but the last: about
+  2.4x the ``cpu`` preset's parameters (1.9 M, 3.8 MB in fp16), for 160x120 input where a
+  stronger network must still keep the agent's rate on a CPU.
 * ``paper``: ResNet-50-sized bottleneck encoders (3-4-6-3 blocks, outputs 256-512-1024-2048)
   for each modality, as RedNet uses; meant for a GPU.
 """
@@ -65,13 +68,22 @@ class RedNetConfig:
 
     @staticmethod
     def preset_names() -> tuple[str, ...]:
-        return ("cpu", "paper")
+        return ("cpu", "cpu-large", "paper")
 
     @classmethod
     def preset(cls, name: str, num_classes: int = NUM_CATEGORIES + 1) -> RedNetConfig:
-        """The named preset (``cpu`` or ``paper``) for ``num_classes`` output classes."""
+        """The named preset (``cpu``, ``cpu-large`` or ``paper``) for ``num_classes`` classes."""
         if name == "cpu":
             return cls(name="cpu", num_classes=num_classes)
+        if name == "cpu-large":
+            return cls(
+                name="cpu-large",
+                stem_channels=24,
+                stage_channels=(24, 48, 96, 160),
+                stage_blocks=(2, 2, 2, 1),
+                decoder_channels=(96, 48, 24, 24),
+                num_classes=num_classes,
+            )
         if name == "paper":
             return cls(
                 name="paper",
@@ -82,7 +94,8 @@ class RedNetConfig:
                 decoder_channels=(512, 256, 128, 64),
                 num_classes=num_classes,
             )
-        raise FsenavError(f"unknown segmenter preset {name!r}; known: cpu, paper")
+        known = ", ".join(cls.preset_names())
+        raise FsenavError(f"unknown segmenter preset {name!r}; known: {known}")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (tuples become lists)."""

@@ -5,7 +5,9 @@ camera at poses drawn three ways (40/30/30 % by default): short episode-like wal
 random navigable start, Habitat's actions: forward 0.25 m when the next position is navigable,
 else a 30 degree turn; turns at random otherwise), views of a random object from 0.8-3.5 m
 (as when approaching a goal), and independent random poses (a uniformly random navigable
-position and heading). The label of a pixel is the 1-based category id of the
+position and heading); optionally also views of an object from 0.5-1.5 m
+(:attr:`SegDatasetConfig.close_fraction`), and houses of several worlds in turn
+(:attr:`SegDatasetConfig.worlds`). The label of a pixel is the 1-based category id of the
 instance it shows (:meth:`fsenav.sim.scene.Scene.instance_to_category_ids`), 0 for structure.
 
 On-disk format (:func:`write_dataset`), a folder holding
@@ -47,7 +49,7 @@ from fsenav.core.habitat import CAMERA_HEIGHT_M, HFOV_DEG
 from fsenav.core.observations import CameraConfig
 from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.sim.episodes import scene_seeds
-from fsenav.sim.houses import generate_house
+from fsenav.sim.houses import WORLDS, HouseConfig, generate_house
 from fsenav.sim.navigability import NavGrid, NavGridConfig
 from fsenav.sim.renderer import Renderer, RendererConfig
 
@@ -58,6 +60,7 @@ DATASET_FORMAT = "fsenav-segdata-1"
 FORWARD_STEP_M = 0.25
 TURN_RAD = math.radians(30.0)
 OBJECT_VIEW_RANGE_M = (0.8, 3.5)
+CLOSE_VIEW_RANGE_M = (0.5, 1.5)
 OBJECT_VIEW_TRIES = 50
 
 
@@ -90,6 +93,13 @@ class SegDatasetConfig:
     the rest come from independent random poses."""
     walk_length: int = 10
     """Frames per walk."""
+    close_fraction: float = 0.0
+    """Share of frames looking at a random object from 0.5-1.5 m (:data:`CLOSE_VIEW_RANGE_M`):
+    the range from which the agent confirms a goal before STOP, where an object fills much of
+    the frame and look-alike furniture is seen in detail (0 keeps older datasets' poses)."""
+    worlds: tuple[str, ...] = ("simple",)
+    """House generators (:data:`fsenav.sim.houses.WORLDS`) taken in turn: the split's k-th house
+    is built by ``worlds[k % len(worlds)]``, so one dataset can mix the worlds' layouts."""
     seed: int = 0
     """Seeds the poses (each house gets its own stream from this and its house seed)."""
 
@@ -98,11 +108,17 @@ class SegDatasetConfig:
             raise DatasetError("need at least one house and one frame per house")
         if self.width_px < 16 or self.height_px < 16:
             raise DatasetError(f"frame size {self.width_px}x{self.height_px} is below 16x16")
-        fractions = (self.walk_fraction, self.object_fraction)
+        fractions = (self.walk_fraction, self.object_fraction, self.close_fraction)
         if min(fractions) < 0.0 or sum(fractions) > 1.0:
             raise DatasetError(
-                f"walk_fraction and object_fraction must be >= 0 and sum to <= 1, got {fractions}"
+                "walk_fraction, object_fraction and close_fraction must be >= 0 and sum to "
+                f"<= 1, got {fractions}"
             )
+        if not self.worlds:
+            raise DatasetError("worlds must name at least one world")
+        for world in self.worlds:
+            if world not in WORLDS:
+                raise DatasetError(f"unknown world {world!r}; known: {', '.join(WORLDS)}")
         if self.walk_length < 1:
             raise DatasetError("walk_length must be >= 1")
 
@@ -175,14 +191,18 @@ def _walk_poses(
 
 
 def _object_view(
-    nav: Any, rng: np.random.Generator, centres_xz: NDArray[np.float64]
+    nav: Any,
+    rng: np.random.Generator,
+    centres_xz: NDArray[np.float64],
+    range_m: tuple[float, float] = OBJECT_VIEW_RANGE_M,
 ) -> tuple[NDArray[np.float64], float]:
-    """A navigable pose 0.8-3.5 m from a random object, facing it (+-20 degrees)."""
+    """A navigable pose ``range_m`` from a random object, facing it (+-20 degrees); the last
+    try's pose if none of :data:`OBJECT_VIEW_TRIES` falls in the range."""
     pos = nav.sample_navigable(rng)
     target = centres_xz[rng.integers(len(centres_xz))]
     for _ in range(OBJECT_VIEW_TRIES):
         dist_m = math.hypot(target[0] - pos[0], target[1] - pos[2])
-        if OBJECT_VIEW_RANGE_M[0] <= dist_m <= OBJECT_VIEW_RANGE_M[1]:
+        if range_m[0] <= dist_m <= range_m[1]:
             break
         pos = nav.sample_navigable(rng)
     dx, dz = target[0] - pos[0], target[1] - pos[2]
@@ -198,6 +218,7 @@ def sample_poses(
     walk_length: int,
     object_fraction: float = 0.0,
     object_centres_xz: NDArray[np.float64] | None = None,
+    close_fraction: float = 0.0,
 ) -> list[tuple[NDArray[np.float64], float]]:
     """``count`` camera poses ``(position_xyz, heading_rad)``: walks, object views, random.
 
@@ -211,15 +232,21 @@ def sample_poses(
         object_fraction: share of them looking at one of ``object_centres_xz`` (M, 2) metres
             (none if the scene has no objects).
         object_centres_xz: object centres ``(x, z)``.
+        close_fraction: share of them looking at one of the objects from
+            :data:`CLOSE_VIEW_RANGE_M` (drawn after the other object views, so a dataset
+            without them keeps its poses).
     """
     centres = np.zeros((0, 2)) if object_centres_xz is None else object_centres_xz
     n_walk = round(count * walk_fraction)
     n_object = round(count * object_fraction) if len(centres) else 0
+    n_close = round(count * close_fraction) if len(centres) else 0
     poses: list[tuple[NDArray[np.float64], float]] = []
     while len(poses) < n_walk:
         poses += _walk_poses(nav, rng, min(walk_length, n_walk - len(poses)))
     while len(poses) < n_walk + n_object:
         poses.append(_object_view(nav, rng, centres))
+    while len(poses) < n_walk + n_object + n_close:
+        poses.append(_object_view(nav, rng, centres, CLOSE_VIEW_RANGE_M))
     while len(poses) < count:
         poses.append((nav.sample_navigable(rng), float(rng.uniform(-math.pi, math.pi))))
     return poses
@@ -242,7 +269,15 @@ def render_house_frames(config: SegDatasetConfig, house_seed: int) -> FrameBatch
     whichever order houses are rendered in.
     """
     rng = np.random.default_rng([config.seed, house_seed])
-    return render_scene_frames(generate_house(house_seed), config, rng)
+    return render_scene_frames(
+        generate_house(house_seed, house_world(config, house_seed)), config, rng
+    )
+
+
+def house_world(config: SegDatasetConfig, house_seed: int) -> HouseConfig:
+    """The generator of the split's house ``house_seed`` (:attr:`SegDatasetConfig.worlds`)."""
+    seeds = split_house_seeds(config.split, config.num_houses)
+    return WORLDS[config.worlds[seeds.index(house_seed) % len(config.worlds)]]
 
 
 def render_scene_frames(
@@ -265,6 +300,7 @@ def render_scene_frames(
         config.walk_length,
         config.object_fraction,
         centres.reshape(-1, 2),
+        config.close_fraction,
     )
     lookup = scene.instance_to_category_ids()
     camera = CameraConfig(
@@ -332,7 +368,16 @@ def read_shard(path: Path) -> FrameBatch:
 
 
 def _meta(config: SegDatasetConfig) -> dict[str, Any]:
-    return {"format": DATASET_FORMAT, "categories": list(CATEGORIES), "config": asdict(config)}
+    """The folder's settings; fields added later appear only where they differ from their
+    default, so older folders still resume under the settings they were made with."""
+    settings = asdict(config)
+    defaults = SegDatasetConfig()
+    for name in ("close_fraction", "worlds"):
+        if getattr(config, name) == getattr(defaults, name):
+            del settings[name]
+        elif name == "worlds":
+            settings[name] = list(config.worlds)
+    return {"format": DATASET_FORMAT, "categories": list(CATEGORIES), "config": settings}
 
 
 def write_meta(out_dir: Path, config: SegDatasetConfig) -> None:

@@ -56,7 +56,7 @@ class SegTrainConfig:
     """Settings of ``fsenav seg train``."""
 
     preset: str = "cpu"
-    """Network preset (:meth:`RedNetConfig.preset`): ``cpu`` or ``paper``."""
+    """Network preset (:meth:`RedNetConfig.preset`): ``cpu``, ``cpu-large`` or ``paper``."""
     epochs: int = 40
     """Passes over the dataset."""
     max_minutes: float = 0.0
@@ -97,15 +97,18 @@ class SegTrainConfig:
 
     @classmethod
     def preset_config(cls, name: str) -> SegTrainConfig:
-        """``cpu`` (this machine), ``paper`` (ResNet-50 encoders, for a GPU) or ``debug``."""
+        """``cpu`` (this machine), ``cpu-large`` (the wider network, a longer schedule),
+        ``paper`` (ResNet-50 encoders, for a GPU) or ``debug``."""
         if name == "cpu":
             return cls()
+        if name == "cpu-large":
+            return cls(preset="cpu-large", epochs=60)
         if name == "paper":
             # Meant for a GPU: pass the device (e.g. --device cuda:0); nothing assumes one.
             return cls(preset="paper", batch_size=8, learning_rate=2e-4, num_threads=8)
         if name == "debug":
             return cls(epochs=2, batch_size=4, warmup_steps=2, checkpoint_every_steps=5)
-        raise FsenavError(f"unknown training preset {name!r}; known: cpu, paper, debug")
+        raise FsenavError(f"unknown training preset {name!r}; known: cpu, cpu-large, paper, debug")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
