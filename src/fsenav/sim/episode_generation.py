@@ -273,19 +273,46 @@ def generate_scene_episodes(
         return generate_storey_episodes(scene, num_episodes, rng, config)
     grid = grid if grid is not None else NavGrid.from_scene(scene, config.navgrid)
     targets = _category_targets(scene, grid, config)
+
+    def draw(category: str) -> _DrawnStart | None:
+        found = _try_start(grid, targets[category], rng, config)
+        if found is None:
+            return None
+        pos, geo, euclid = found
+        info = EpisodeInfo(geo, euclid, targets[category].closest_goal(pos[0], pos[2]))
+        return pos, info, tuple(targets[category].goals)
+
+    goals = {c: t.goals for c, t in targets.items()}
+    return _round_robin_episodes(scene, goals, num_episodes, rng, draw)
+
+
+_DrawnStart = tuple[NDArray[np.float64], EpisodeInfo, tuple[ObjectGoal, ...]]
+"""A drawn start: its position, the episode's info and the category's goals."""
+
+
+def _round_robin_episodes(
+    scene: Scene,
+    goals: dict[str, list[ObjectGoal]],
+    num_episodes: int,
+    rng: np.random.Generator,
+    draw: Callable[[str], _DrawnStart | None],
+) -> tuple[list[ObjectNavEpisode], dict[str, list[ObjectGoal]]]:
+    """Categories of ``goals`` in a random order, taken in turn; ``draw(category)`` gives a
+    start (None drops the category), then a random heading. The random draws' order is the
+    one every committed split was made with, so it must not change."""
     scene_file = f"{scene.scene_id}.glb"
-    goals_by_category = {goals_key(scene_file, c): t.goals for c, t in targets.items()}
-    order = [str(c) for c in rng.permutation(sorted(targets))]
+    goals_by_category = {goals_key(scene_file, c): g for c, g in goals.items()}
+    order = [str(c) for c in rng.permutation(sorted(goals))]
     episodes: list[ObjectNavEpisode] = []
     turn = 0
     while order and len(episodes) < num_episodes:
         category = order[turn % len(order)]
-        found = _try_start(grid, targets[category], rng, config)
-        if found is None:
+        drawn = draw(category)
+        if drawn is None:
             order.remove(category)
             continue
         turn += 1
-        pos, geo, euclid = found
+        pos, info, category_goals = drawn
         quat = heading_to_quaternion(float(rng.uniform(-math.pi, math.pi)))
         episodes.append(
             ObjectNavEpisode(
@@ -293,9 +320,9 @@ def generate_scene_episodes(
                 scene_id=scene_file,
                 start_position=(float(pos[0]), float(pos[1]), float(pos[2])),
                 start_rotation=(quat[0], quat[1], quat[2], quat[3]),
-                info=EpisodeInfo(geo, euclid, targets[category].closest_goal(pos[0], pos[2])),
+                info=info,
                 object_category=category,
-                goals=tuple(targets[category].goals),
+                goals=category_goals,
             )
         )
     return episodes, goals_by_category
@@ -424,43 +451,28 @@ def generate_storey_episodes(
     """
     stack = FloorStack.from_scene(scene, config.navgrid)
     targets = _storey_targets(scene, stack, config)
-    scene_file = f"{scene.scene_id}.glb"
-    goals_by_category = {goals_key(scene_file, c): t.goals for c, t in targets.items()}
-    order = [str(c) for c in rng.permutation(sorted(targets))]
-    episodes: list[ObjectNavEpisode] = []
-    turn = 0
-    while order and len(episodes) < num_episodes:
-        category = order[turn % len(order)]
+
+    def draw(category: str) -> _DrawnStart | None:
         cross = bool(rng.random() < config.cross_floor_share)
         target = targets[category]
         found = _storey_start(stack, target, rng, config, cross)
         if found is None:
             found = _storey_start(stack, target, rng, config, not cross)
         if found is None:
-            order.remove(category)
-            continue
-        turn += 1
+            return None
         pos, geo, euclid, k = found
-        quat = heading_to_quaternion(float(rng.uniform(-math.pi, math.pi)))
         start_floor = stack.level_at(float(pos[0]), float(pos[1]), float(pos[2]))
-        episodes.append(
-            ObjectNavEpisode(
-                episode_id=f"{scene.scene_id}_{len(episodes):03d}",
-                scene_id=scene_file,
-                start_position=(float(pos[0]), float(pos[1]), float(pos[2])),
-                start_rotation=(quat[0], quat[1], quat[2], quat[3]),
-                info=EpisodeInfo(
-                    geo,
-                    euclid,
-                    target.goals[k].object_id,
-                    start_floor=start_floor,
-                    goal_floor=target.levels[k],
-                ),
-                object_category=category,
-                goals=tuple(target.goals),
-            )
+        info = EpisodeInfo(
+            geo,
+            euclid,
+            target.goals[k].object_id,
+            start_floor=start_floor,
+            goal_floor=target.levels[k],
         )
-    return episodes, goals_by_category
+        return pos, info, tuple(target.goals)
+
+    goals = {c: t.goals for c, t in targets.items()}
+    return _round_robin_episodes(scene, goals, num_episodes, rng, draw)
 
 
 @dataclass(frozen=True)
