@@ -78,18 +78,23 @@ def test_bad_settings_name_the_field(kwargs: dict, field: str) -> None:
         DepthFilterConfig(**kwargs)
 
 
-def _obstacle_map(depth_filter: DepthFilterConfig, noise: NoiseConfig) -> np.ndarray:
+def _obstacle_maps(noise: NoiseConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Obstacle maps (filter off, filter on) of two agents fed the same frames of ``noise``."""
     env = ObjectNavEnv.from_dataset(DATASET, "val", EnvConfig(noise=noise, semantic_sensor=True))
-    agent = NavAgent(
-        NearestFrontierSelector(), GroundTruthSegmenter(), AgentConfig(depth_filter=depth_filter)
-    )
+    agents = [
+        NavAgent(NearestFrontierSelector(), GroundTruthSegmenter(), AgentConfig(depth_filter=f))
+        for f in (DepthFilterConfig(), ON)
+    ]
     obs, _ = env.reset(options={"episode_index": 0})
-    agent.reset(seed=0)
+    for agent in agents:
+        agent.reset(seed=0)
     for _ in range(12):  # one full turn on the spot: the same views whatever the map says
-        agent.observe(obs)
+        for agent in agents:
+            agent.observe(obs)
         obs, *_ = env.step(3)
     env.close()
-    return agent.mapper.global_map[OBSTACLE_CHANNEL] > 0
+    off, on = (agent.mapper.global_map[OBSTACLE_CHANNEL] > 0 for agent in agents)
+    return off, on
 
 
 def test_the_filter_removes_the_false_obstacles_of_flying_pixels_in_the_map() -> None:
@@ -101,10 +106,11 @@ def test_the_filter_removes_the_false_obstacles_of_flying_pixels_in_the_map() ->
         depth=replace(DepthNoiseConfig.noiseless(), edge_jump_fraction=0.1, flying_pixel_prob=0.3),
         seed=3,
     )
-    clean = _obstacle_map(DepthFilterConfig(), NoiseConfig())
-    np.testing.assert_array_equal(_obstacle_map(ON, NoiseConfig()), clean)
+    clean, clean_filtered = _obstacle_maps(NoiseConfig())
+    np.testing.assert_array_equal(clean_filtered, clean)
     near_clean = cv2.dilate(clean.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
-    mid_air = int((_obstacle_map(DepthFilterConfig(), flying) & ~near_clean).sum())
-    filtered = int((_obstacle_map(ON, flying) & ~near_clean).sum())
+    noisy, noisy_filtered = _obstacle_maps(flying)
+    mid_air = int((noisy & ~near_clean).sum())
+    filtered = int((noisy_filtered & ~near_clean).sum())
     assert mid_air > 10
     assert filtered < mid_air / 3
