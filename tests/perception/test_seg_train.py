@@ -187,18 +187,22 @@ def test_cli_eval_of_an_unknown_split_is_a_user_error(tmp_path: Path) -> None:
     assert code == 2
 
 
-def test_false_positive_frames_count_blobs_on_other_classes() -> None:
-    """A 100x100 frame (min blob 20 px): 20 chair pixels on the floor make it a chair false
-    positive, 19 do not; chair predicted on true chair pixels is never a false positive."""
+def test_false_positive_frames_count_blobs_away_from_any_true_object() -> None:
+    """A 100x100 frame (min blob 20 px): a 20-pixel chair blob on the floor makes it a chair
+    false positive, 19 pixels do not; a chair prediction spilling 100 pixels over a true
+    chair's edge is not one, nor two 10-pixel blobs apart."""
     label = np.zeros((100, 100), np.uint8)
     label[:50, :50] = 1  # a true chair
     pred = label.copy()
+    pred[50:52, :50] = 1  # spills over the chair's edge: touches the true chair
     assert false_positive_categories(pred, label) == []
-    pred[90, 0:19] = 1  # 19 chair pixels on background
+    pred[90, 0:19] = 1  # 19 chair pixels away from it
     assert false_positive_categories(pred, label) == []
-    pred[91, 0] = 1  # the 20th
+    pred[80, 0:10] = 1  # 10 more, but another blob
+    assert false_positive_categories(pred, label) == []
+    pred[91, 0] = 1  # the first blob's 20th pixel
     assert false_positive_categories(pred, label) == ["chair"]
-    pred[60:65, 60:64] = 5  # 20 toilet pixels on background
+    pred[60:65, 60:64] = 5  # 20 toilet pixels where there is no toilet
     assert false_positive_categories(pred, label) == ["chair", "toilet"]
 
 

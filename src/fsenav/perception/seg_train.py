@@ -17,10 +17,12 @@ Evaluation (:func:`evaluate`): any :class:`~fsenav.perception.segmenter.Segmente
 frames; a pixel's prediction is the highest-scoring category, or background where every score
 is 0 (what the mapper sees after the confidence threshold). IoU per category from the summed
 confusion matrix; ``miou`` averages over categories present in the ground truth, ``miou_goal``
-over the goal categories among them. A frame is a *false positive* of a goal category when at
-least :data:`FALSE_POSITIVE_MIN_SHARE` of its pixels are predicted as that category where the
-ground truth is something else: the per-frame rate of such frames is what can put a wrong goal on
-the map (an IoU averages those pixels away among the frame's true ones).
+over the goal categories among them. A frame is a *false positive* of a goal category when it
+holds a blob of that category (8-connected predicted pixels, at least
+:data:`FALSE_POSITIVE_MIN_SHARE` of the frame) without a single pixel of a true object of the
+category: a detection of something that is not there, which is what puts a wrong goal on the map
+(an IoU averages it away among the frame's true pixels; a prediction spilling over the edges of a
+true object is not counted).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 import torch
 import torch.nn.functional as F  # noqa: N812
@@ -388,9 +391,9 @@ def _loop(run: _Run, writer: Any, bar: Any, start: float) -> None:
 # ----------------------------------------------------------------------------- evaluation
 
 FALSE_POSITIVE_MIN_SHARE = 0.002
-"""Share of a frame's pixels (38 at 160x120, ~a 6x6 blob) predicted as a goal category on
-ground truth of another class that makes the frame a false positive of that category: about
-the smallest blob whose depth points pass the mapper's per-frame evidence minimum."""
+"""Smallest blob counted as a false positive, as a share of the frame's pixels (38 at 160x120,
+~a 6x6 blob): about the smallest blob whose depth points pass the mapper's per-frame evidence
+minimum."""
 
 
 @dataclass(frozen=True)
@@ -451,11 +454,21 @@ def false_positive_categories(
     min_share: float = FALSE_POSITIVE_MIN_SHARE,
 ) -> list[str]:
     """The goal categories of which the frame (pred, label: (H, W) class ids) is a false
-    positive: at least ``min_share`` of its pixels predicted as the category on another class."""
+    positive: a blob of at least ``min_share`` of its pixels predicted as the category that
+    touches no true pixel of it (the module docstring)."""
     min_pixels = max(1, math.ceil(min_share * pred.size))
-    wrong = pred != label
-    counts = np.bincount(pred[wrong].reshape(-1).astype(np.int64), minlength=NUM_CLASSES)
-    return [n for n in GOAL_CATEGORIES if counts[CATEGORIES.index(n) + 1] >= min_pixels]
+    out = []
+    for name in GOAL_CATEGORIES:
+        cid = CATEGORIES.index(name) + 1
+        mask = (pred == cid).astype(np.uint8)
+        if int(mask.sum()) < min_pixels:
+            continue
+        n, blobs, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        true_pixels = np.bincount(blobs[label == cid].reshape(-1), minlength=n)
+        large = stats[1:, cv2.CC_STAT_AREA] >= min_pixels
+        if np.any(large & (true_pixels[1:] == 0)):
+            out.append(name)
+    return out
 
 
 def iou_from_confusion(
