@@ -343,3 +343,30 @@ def test_rebuild_every_steps_reuses_the_map_until_a_collision() -> None:
     eager = _planner(grid)
     eager.plan(empty, goal, grid, pose, True)
     assert eager.plan(wall, goal, grid, pose, True).action != Action.MOVE_FORWARD
+
+
+def test_rebuild_near_m_rebuilds_at_once_for_a_wall_near_the_agent_only() -> None:
+    """rebuild_every_steps 3 with rebuild_near_m 0.5 m (10 cells): the wall 4 cells ahead is
+    seen by the very next plan (the agent turns), while a wall 15 cells away (beyond the
+    check) is ignored until the third plan, as without the check: 2 plans reuse the map."""
+    grid = GridSpec(41, CELL_M)
+    goal = _goal(41, [(20, 38)])
+    empty = np.zeros((41, 41), dtype=bool)
+    near, far = empty.copy(), empty.copy()
+    near[10:31, 24] = True  # 0.2 m ahead of the agent
+    far[10:31, 35] = True  # 0.75 m ahead, beyond 0.5 m
+    pose = _pose_at(grid, 20, 20)
+    config = PlannerConfig(rebuild_every_steps=3, rebuild_near_m=0.5)
+    lazy = _planner(grid, config)
+    assert lazy.plan(empty, goal, grid, pose, True).action == Action.MOVE_FORWARD
+    assert lazy.plan(near, goal, grid, pose, True).action != Action.MOVE_FORWARD
+    lazy = _planner(grid, config)
+    lazy.plan(empty, goal, grid, pose, True)
+    marches = lazy.cache.marches
+    lazy.plan(far, goal, grid, pose, True)
+    lazy.plan(far, goal, grid, pose, True)
+    assert lazy.cache.marches == marches  # the same map and field twice
+    lazy.plan(far, goal, grid, pose, True)
+    assert lazy.cache.marches > marches  # the third plan rebuilt with the far wall
+    with pytest.raises(ValueError, match="rebuild_near_m"):
+        PlannerConfig(rebuild_near_m=-1.0)

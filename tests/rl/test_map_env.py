@@ -9,11 +9,13 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+import fsenav.rl.map_env as map_env_module
 from fsenav.bench.train_bench import replay_poses
 from fsenav.cli import main
 from fsenav.core.categories import EXPLORED_CHANNEL, OBSTACLE_CHANNEL, category_id, map_channel
@@ -379,3 +381,91 @@ def test_a_see_through_shelf_shows_its_depth_and_hides_nothing() -> None:
     assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 3.95, 4.15) > 0
     _, mapper = _sweep(shelf, 0.5, 2.0)
     assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 1.6, 5.0) == 0
+
+
+def _sweep_at(
+    layers: TopDownLayers, world_xz_m: tuple[float, float], heading_rad: float, open_ids: tuple
+) -> tuple[FrameProjection, np.ndarray]:
+    config = GlobalEnvConfig()
+    mapper = SemanticMapper(MapperConfig())
+    rays = camera_rays(
+        config.agent.processing_intrinsics, 160, 5.0, 0.025, config.sim.camera.min_depth_m, 5.0
+    )
+    frame, samples = sweep_frame(
+        layers,
+        world_xz_m,
+        heading_rad,
+        Pose2D(0.0, 0.0, 0.0),
+        rays,
+        mapper.global_grid,
+        mapper.config.projection,
+        open_ids=open_ids,
+    )
+    return frame, samples.floor_cells
+
+
+def test_the_wall_cut_changes_no_evidence(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Sweeping each ray only to a few samples past its first wall gives exactly the evidence
+    (obstacle, explored, categories, floor samples) of sweeping all 200 samples, from 8
+    headings in a walled room (a doorway) and a 7 m room holding a crown, a see-through shelf
+    and a low table; and the cut does cut (some frame stops within 150 samples)."""
+    objects = (
+        ("potted_plant", (2.0, 1.0, 1.6), (2.5, 1.6, 2.4)),
+        ("bookshelf", (4.0, 0.0, 0.5), (4.35, 1.8, 1.5)),
+        ("dining_table", (0.3, 0.0, 2.8), (1.1, 0.4, 3.6)),
+    )
+    houses = (
+        walled_room(size_x_m=6.0, size_z_m=4.0, wall_x_m=3.0, gap_z_m=(0.0, 0.8)),
+        open_room(7.0, 4.0, objects=objects),
+    )
+    real = map_env_module._wall_cuts
+    widths: list[int] = []
+
+    def spy(*args: Any) -> np.ndarray:
+        cuts = real(*args)
+        widths.append(int(cuts.max()))
+        return cuts
+
+    def uncut(*args: Any) -> np.ndarray:
+        return np.full(160, 200, np.int64)
+
+    open_ids = (category_id("bookshelf"),)
+    for house in houses:
+        layers = TopDownLayers.from_scene(house, NavGrid.from_scene(house), subcells=2)
+        for heading in np.arange(8) * (math.pi / 4):
+            monkeypatch.setattr(map_env_module, "_wall_cuts", spy)
+            fast, fast_floor = _sweep_at(layers, (1.2, 2.0), float(heading), open_ids)
+            monkeypatch.setattr(map_env_module, "_wall_cuts", uncut)
+            full, full_floor = _sweep_at(layers, (1.2, 2.0), float(heading), open_ids)
+            assert fast.box == full.box
+            np.testing.assert_array_equal(fast.obstacle, full.obstacle)
+            np.testing.assert_array_equal(fast.explored, full.explored)
+            np.testing.assert_array_equal(fast.categories, full.categories)
+            assert fast.present_categories == full.present_categories
+            np.testing.assert_array_equal(fast_floor, full_floor)
+    assert len(widths) == 16
+    assert min(widths) < 150
+
+
+def test_the_map_envs_planner_keeps_its_rebuild_settings_across_resets(
+    debug_config: GlobalEnvConfig,
+) -> None:
+    """The agent's planner, after resets, has MapEnvConfig's rebuild interval and near check
+    (not the agent's default); the rendering env's planner rebuilds every plan."""
+    env = MapLevelEnv(
+        debug_config, map_config=MapEnvConfig(rebuild_every_steps=7, rebuild_near_m=0.3)
+    )
+    try:
+        for seed in (0, 1):
+            env.reset(seed=seed)
+            assert env.agent.planner.config.rebuild_every_steps == 7
+            assert env.agent.planner.config.rebuild_near_m == 0.3
+    finally:
+        env.close()
+    render = GlobalPolicyEnv(debug_config)
+    try:
+        render.reset(seed=0)
+        assert render.agent.planner.config.rebuild_every_steps == 1
+        assert render.agent.planner.config.rebuild_near_m is None
+    finally:
+        render.close()

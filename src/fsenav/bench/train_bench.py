@@ -73,6 +73,9 @@ class TrainBenchConfig:
     """Seed of the action choices."""
     rebuild_every_steps: int = MapEnvConfig.rebuild_every_steps
     """The map-level env's planner rebuild interval (:class:`MapEnvConfig`)."""
+    rebuild_near_m: float | None = MapEnvConfig.rebuild_near_m
+    """The map-level env's planner rebuilds early on obstacle changes this near the agent
+    (:class:`MapEnvConfig`; None: no such check)."""
     world: str = "default"
     """House generator."""
     sr_episodes: int = 4
@@ -216,7 +219,9 @@ def success_rates(config: TrainBenchConfig, env_config: GlobalEnvConfig) -> dict
 
 
 def _map_config(config: TrainBenchConfig) -> MapEnvConfig:
-    return MapEnvConfig(rebuild_every_steps=config.rebuild_every_steps)
+    return MapEnvConfig(
+        rebuild_every_steps=config.rebuild_every_steps, rebuild_near_m=config.rebuild_near_m
+    )
 
 
 def _venv(
@@ -299,6 +304,7 @@ def run_train_benchmark(config: TrainBenchConfig) -> dict[str, Any]:
     )
     result["workers"] = config.workers
     result["rebuild_every_steps"] = config.rebuild_every_steps
+    result["rebuild_near_m"] = config.rebuild_near_m
     result["render_frames_per_s"] = fps["render"]
     result["map_frames_per_s"] = fps["map"]
     result["speedup"] = fps["map"] / fps["render"]

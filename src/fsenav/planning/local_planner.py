@@ -109,6 +109,10 @@ class PlannerConfig:
     local window are unchanged, no collision was recorded and the agent's cell is traversable
     in it: obstacles seen since are ignored until the next rebuild. The map-level training env
     may use it to trade trajectory fidelity for speed."""
+    rebuild_near_m: float | None = None
+    """With ``rebuild_every_steps > 1``: a reused map is rebuilt all the same as soon as an
+    obstacle cell within this distance (Chebyshev, metres) of the agent differs from the map's,
+    so that what is new near the agent is never ignored (None: no such check)."""
 
     def __post_init__(self) -> None:
         if self.turn_threshold_deg < 0.5 * self.turn_angle_deg:
@@ -120,6 +124,8 @@ class PlannerConfig:
             raise ValueError("recovery_after_collisions must be at least 1")
         if self.rebuild_every_steps < 1:
             raise ValueError("rebuild_every_steps must be at least 1")
+        if self.rebuild_near_m is not None and self.rebuild_near_m < 0.0:
+            raise ValueError("rebuild_near_m must be >= 0 (or None)")
 
 
 @dataclass(frozen=True)
@@ -377,6 +383,7 @@ class LocalPlanner:
                 and key == self._reuse_key
                 and self._reuse_age + 1 < every
                 and bool(last.traversable[agent_ij])
+                and self._unchanged_near(last.obstacle, obstacle, agent_ij, local_grid.cell_m)
             ):
                 self._reuse_age += 1
                 return last
@@ -384,6 +391,17 @@ class LocalPlanner:
         maps = self._build_maps(obstacle, goal, local_grid, agent_ij, explored)
         self._last = maps
         return maps
+
+    def _unchanged_near(
+        self, built: BoolArray, obstacle: BoolArray, agent_ij: tuple[int, int], cell_m: float
+    ) -> bool:
+        """Whether ``obstacle`` equals the reused map's ``built`` within ``rebuild_near_m``
+        of the agent (True when that check is off)."""
+        near_m = self.config.rebuild_near_m
+        if near_m is None:
+            return True
+        win = _window(agent_ij, length_to_cells(near_m, cell_m), obstacle.shape)
+        return bool(np.array_equal(built[win], obstacle[win]))
 
     def _check_plan_inputs(
         self,

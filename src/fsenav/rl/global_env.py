@@ -299,7 +299,7 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
         self.io = self.config.io
         self.sim = ObjectNavEnv(episodes, scene_loader, self.config.sim, renderer)
         self.selector = ActionGoalSelector(self.io)
-        self.agent = NavAgent(self.selector, GroundTruthSegmenter(), self.config.agent)
+        self.agent = NavAgent(self.selector, GroundTruthSegmenter(), self._agent_config())
         grid = self.agent.mapper.global_grid
         self.coverage = CoverageTracker(
             grid.size_cells, grid.cell_m, (grid.origin_x_m, grid.origin_y_m), self.config.reward
@@ -363,6 +363,11 @@ class GlobalPolicyEnv(gym.Env[dict[str, Any], np.int64]):
         self.sim.close()
 
     # -- internals ----------------------------------------------------------------------------
+
+    def _agent_config(self) -> AgentConfig:
+        """The agent's settings (:attr:`GlobalEnvConfig.agent`; the map-level env changes its
+        planner's)."""
+        return self.config.agent
 
     def _perceive(self, obs: dict[str, Any]) -> None:
         """Hand the simulator's observation to the agent (the map-level env overrides it)."""

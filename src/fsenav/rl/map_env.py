@@ -81,6 +81,7 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
+from fsenav.agent import AgentConfig
 from fsenav.core.categories import (
     EXPLORED_CHANNEL,
     NUM_CATEGORIES,
@@ -92,7 +93,6 @@ from fsenav.core.geometry import CameraIntrinsics, Pose2D, pose_from_gps_compass
 from fsenav.core.grid import GridSpec
 from fsenav.core.observations import CameraConfig
 from fsenav.mapping.projection import CellBox, FrameProjection, ProjectionConfig, vision_box
-from fsenav.planning import LocalPlanner
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
 from fsenav.sim.episodes import ObjectNavEpisode
 from fsenav.sim.navigability import NavGrid
@@ -153,6 +153,10 @@ class MapEnvConfig:
     cost once frames were gone) at no measured loss of map IoU (``fsenav bench train``), but
     not of success: the committed fse policy reaches the goal of tune episode
     house_3000000_001 with 1 (433 steps) and runs out of its 500 steps with 5."""
+    rebuild_near_m: float | None = None
+    """Between rebuilds, the planner rebuilds all the same once an obstacle cell within this
+    distance of the agent changed (:attr:`fsenav.planning.PlannerConfig.rebuild_near_m`;
+    None: only every ``rebuild_every_steps``)."""
     see_through_categories: tuple[str, ...] = ("bookshelf",)
     """Objects whose insides the camera sees into (open shelves): their cells add points to
     every row still open but hide nothing behind them (the shelf's back stands at a wall).
@@ -180,6 +184,10 @@ class MapEnvConfig:
         if self.rebuild_every_steps < 1:
             raise FsenavError(
                 f"MapEnvConfig.rebuild_every_steps must be >= 1, got {self.rebuild_every_steps}"
+            )
+        if self.rebuild_near_m is not None and self.rebuild_near_m < 0.0:
+            raise FsenavError(
+                f"MapEnvConfig.rebuild_near_m must be >= 0 or None, got {self.rebuild_near_m}"
             )
 
 
@@ -330,78 +338,134 @@ _FACE_CELL_TOLERANCE = 0.25
 cell's surface (the rasteriser marks a face's cell from its centre's nearness)."""
 
 
-def sweep_frame(
+def _wall_cuts(
     layers: TopDownLayers,
-    start_xz_m: tuple[float, float],
-    start_heading_rad: float,
-    pose: Pose2D,
-    rays: _Rays,
-    grid: GridSpec,
-    projection: ProjectionConfig,
-    num_categories: int = NUM_CATEGORIES,
-    surface_shift_m: float = 0.001,
-    open_ids: tuple[int, ...] = (),
-) -> tuple[FrameProjection, _SweepSamples]:
-    """One frame's per-cell evidence from the house's top-down layers (module docstring).
+    lflat: NDArray[np.int64],
+    top: NDArray[np.float64],
+    range_m: NDArray[np.float64],
+    band_min_m: float,
+    open_ids: tuple[int, ...],
+) -> NDArray[np.int64]:
+    """(W,) samples of each ray that can add evidence: past a few samples behind the ray's
+    first full-height cell (a wall, as tall as the house's tallest occupant and the ceiling)
+    no sample can (the same evidence from fewer samples).
 
-    Args:
-        layers: the house's layers (world frame; their border cells are empty, as the
-            NavGrid's padding makes them).
-        start_xz_m: world ``(x, z)`` of the episode's start (the map frame's origin).
-        start_heading_rad: world heading of the start (the map frame's ``x`` axis).
-        pose: the agent's map-frame pose.
-        rays: the camera's rays (:func:`camera_rays`).
-        grid: the mapper's global grid.
-        projection: the mapper's per-frame rules.
-        num_categories: category channels ``C``.
-        open_ids: 1-based category ids of see-through objects
-            (:attr:`MapEnvConfig.see_through_categories`).
-        surface_shift_m: how much further along the ray than its surface (the face crossing,
-            or the sample) an occupant's points are binned: a millimetre, so that a point on
-            a face that lies on a cell boundary goes to the cell behind it, as the rendered
-            point's depth (a hair past the face) does.
-
-    Returns:
-        The evidence, and the samples (for perception noise).
+    Why: the wall's horizon is at least ``(B - h) / t_w`` (``B`` the tallest top, ``t_w``
+    its surface range, within ``delta`` of its sample, ``delta`` the face crossing's largest
+    shift: its cell widened by the crossing tolerance, corner to corner); a later sample's
+    rows lie under ``(B - h) / t'`` with ``t' >= t - delta``, and the ceiling's under
+    ``(C - h) / t_prev`` with ``C <= B``: both at most the horizon once ``t - t_w >= 2 delta``.
+    The wall must stand on the floor (its base in the obstacle band's foot, not a crown) and
+    hide what is behind it (not see-through); a ray without such a wall keeps every sample.
     """
+    k = top.shape[1]
+    wall = top >= max(layers.tallest_m, layers.ceiling_m)
+    hit = wall.any(axis=1)
+    first = wall.argmax(axis=1)
+    cells = lflat[np.arange(len(first)), first]
+    hit &= np.take(layers.base_m, cells).astype(np.float64) <= band_min_m
+    if open_ids:
+        hit &= ~np.isin(np.take(layers.category, cells), open_ids)
+    step = float(range_m[1] - range_m[0]) if range_m.size > 1 else 1.0
+    delta = (1.0 + 2.0 * _FACE_CELL_TOLERANCE) * math.sqrt(2.0) * layers.cell_m
+    return np.where(hit, np.minimum(first + math.ceil(2.0 * delta / step) + 1, k), k)
+
+
+@dataclass(frozen=True, eq=False)
+class _Sight:
+    """One frame's constants of the sweep besides its rays (see :func:`sweep_frame`)."""
+
+    layers: TopDownLayers
+    projection: ProjectionConfig
+    grid: GridSpec
+    pose: Pose2D
+    box: CellBox
+    """The vision box: the cells the frame's evidence covers."""
+    world_xz_m: tuple[float, float]
+    """World ``(x, z)`` of the camera."""
+    open_ids: tuple[int, ...]
+    surface_shift_m: float
+
+
+@dataclass(frozen=True, eq=False)
+class _RaySamples:
+    """Per-sample evidence of the rays (``(W, n)`` arrays, ``n`` samples per ray)."""
+
+    flat: NDArray[np.int64]
+    """Vision-box cell of each sample's points (0 off the box, where the rows are 0)."""
+    rows: NDArray[np.float64]
+    """Pixel rows (times the column weight) that end on the sample's occupant or floor."""
+    ceiling_rows: NDArray[np.float64]
+    """Pixel rows that end on the ceiling over the sample."""
+    in_band: NDArray[np.float64]
+    """Share of the sample's points in the obstacle band."""
+    floor: NDArray[np.bool_]
+    """Samples with points below the band (floor returns)."""
+    category: NDArray[np.int32]
+    """1-based category of the sample's occupant (0: none)."""
+    wedge: NDArray[np.int64]
+    """(M,) vision-box cells of the view wedge (each ray up to its last floor return)."""
+
+
+def _open_rows(
+    sight: _Sight,
+    half: NDArray[np.float64],
+    slope: NDArray[np.float64],
+    t: NDArray[np.float64],
+    base: NDArray[np.float64],
+    cat: NDArray[np.int32],
+    top: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], ...]:
+    """``(horizon, roof, before, upper)`` of each sample: the running horizon from below and
+    roof from above, and the slope span ``(before, upper]`` of the rows that end there."""
+    projection = sight.projection
     h = projection.camera_height_m
-    phi = pose.yaw_rad + rays.angle_rad  # (W,) map-frame ray angles
-    cos_p, sin_p = np.cos(phi)[:, None], np.sin(phi)[:, None]
-    t = rays.range_m[None, :]  # (1, K)
-    # World cell of each sample: world = start + R(map), affine in t along each ray.
-    c, s = math.cos(start_heading_rad), math.sin(start_heading_rad)
-    inv = 1.0 / layers.cell_m
-    wx0 = start_xz_m[0] - c * pose.y_m - s * pose.x_m
-    wz0 = start_xz_m[1] + s * pose.y_m - c * pose.x_m
-    li = np.floor(((wz0 - layers.origin_z_m) + (s * sin_p - c * cos_p) * t) * inv)
-    lj = np.floor(((wx0 - layers.origin_x_m) - (c * sin_p + s * cos_p) * t) * inv)
-    rows_n, cols_n = layers.shape
-    lflat = (np.clip(li, 0, rows_n - 1) * cols_n + np.clip(lj, 0, cols_n - 1)).astype(np.int64)
-    top = np.take(layers.top_m, lflat).astype(np.float64)
-    ax = -(c * sin_p + s * cos_p)  # (W, 1) world x per metre of range
-    az = s * sin_p - c * cos_p
-    t = _surface_range(layers, lflat, li, lj, (wx0, wz0), ax, az, t)
+    over = (base > projection.obstacle_min_height_m) & (top > h)
+    see_through = np.isin(cat, sight.open_ids) if sight.open_ids else None
+    any_over = bool(over.any())
+    if see_through is not None and see_through.any():
+        rising = np.where(over | see_through, -np.inf, slope)
+    else:
+        see_through = None
+        rising = np.where(over, -np.inf, slope) if any_over else slope
+    horizon = np.maximum(np.maximum.accumulate(rising, axis=1), -half)
+    n_rays = slope.shape[0]
+    before = np.concatenate([np.broadcast_to(-half, (n_rays, 1)), horizon[:, :-1]], axis=1)
+    if not any_over:  # nothing overhead in view: the roof is the frustum's upper edge
+        return horizon, np.broadcast_to(half, slope.shape), before, np.minimum(slope, half)
+    under = (base - h) / t
+    falling = np.where(over if see_through is None else over & ~see_through, under, np.inf)
+    roof = np.minimum(np.minimum.accumulate(falling, axis=1), half)
+    roof_before = np.concatenate([np.broadcast_to(half, (n_rays, 1)), roof[:, :-1]], axis=1)
+    before = np.where(over, np.maximum(before, under), before)
+    return horizon, roof, before, np.minimum(np.minimum(slope, half), roof_before)
+
+
+def _sweep_rays(
+    sight: _Sight,
+    rays: _Rays,
+    direction: tuple[NDArray[np.float64], ...],
+    cells: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]],
+    top: NDArray[np.float64],
+) -> _RaySamples:
+    """The sweep of the rays: ``direction`` their map-frame ``(cos, sin)`` and world ``(x, z)``
+    per metre of range, ``cells`` their samples' layer row, column and flat index and ``top``
+    the occupants' tops, up to the wall cut (:func:`_wall_cuts`)."""
+    layers, projection, pose, box = sight.layers, sight.projection, sight.pose, sight.box
+    cos_p, sin_p, ax, az = direction
+    li, lj, lflat = cells
+    h = projection.camera_height_m
+    t = _surface_range(
+        layers, lflat, li, lj, sight.world_xz_m, ax, az, rays.range_m[None, : top.shape[1]]
+    )
     half = rays.half_slope[:, None]
     slope = (top - h) / t  # (T - h) / t
     # Occupants that reach above the camera with nothing in the obstacle band's foot under
     # them (a plant's crown) close rows from above: the rows still open lie between the
     # horizon from below and the ``roof``.
     base = np.take(layers.base_m, lflat).astype(np.float64)
-    over = (base > projection.obstacle_min_height_m) & (top > h)
-    under = (base - h) / t
     cat = np.take(layers.category, lflat)
-    see_through = np.zeros(cat.shape, bool)
-    for cid in open_ids:
-        see_through |= cat == cid
-    rising = np.where(over | see_through, -np.inf, slope)
-    horizon = np.maximum(np.maximum.accumulate(rising, axis=1), -half)
-    falling = np.where(over & ~see_through, under, np.inf)
-    roof = np.minimum(np.minimum.accumulate(falling, axis=1), half)
-    n_rays = len(phi)
-    before = np.concatenate([np.broadcast_to(-half, (n_rays, 1)), horizon[:, :-1]], axis=1)
-    roof_before = np.concatenate([np.broadcast_to(half, (n_rays, 1)), roof[:, :-1]], axis=1)
-    before = np.where(over, np.maximum(before, under), before)
-    upper = np.minimum(np.minimum(slope, half), roof_before)
+    horizon, roof, before, upper = _open_rows(sight, half, slope, t, base, cat, top)
     # Past the sample where every ray is closed (its horizon has met its roof) no row is open:
     # the rest of the work stops there (the same evidence, fewer samples).
     closed = horizon >= roof
@@ -428,8 +492,8 @@ def sweep_frame(
     overlap = np.clip(np.minimum(hi, band_hi) - np.maximum(lo, band_lo), 0.0, None)
     in_band = np.where(hi - lo > 1e-9, overlap / np.maximum(hi - lo, 1e-9), 0.0)
     # Map cell of each sample's points.
-    box = vision_box(grid, pose, projection.vision_range_m)
-    t_points = t + np.where(top > 0.0, surface_shift_m, 0.0)
+    grid = sight.grid
+    t_points = t + np.where(top > 0.0, sight.surface_shift_m, 0.0)
     inv_map = 1.0 / grid.cell_m
     i = np.floor((pose.y_m - grid.origin_y_m + sin_p * t_points) * inv_map).astype(np.int64)
     j = np.floor((pose.x_m - grid.origin_x_m + cos_p * t_points) * inv_map).astype(np.int64)
@@ -437,34 +501,110 @@ def sweep_frame(
     flat = np.where(on_map, (i - box.i0) * (box.j1 - box.j0) + (j - box.j0), 0)
     rows *= on_map
     ceiling_rows *= on_map
-    flat_r = flat.ravel()
-    obstacle = _bin(flat_r, (rows * in_band).ravel(), box, projection.obstacle_min_points)
-    explored = _bin(flat_r, (rows + ceiling_rows).ravel(), box, projection.explored_min_points)
     floor_return = (rows > 0) & (lo < band_lo)
+    wedge = np.zeros(0, np.int64)
     if projection.fill_view_wedge:
         k = np.arange(n)
         reach = np.where(floor_return, k[None, :], -1).max(axis=1)
-        wedge = (k[None, :] <= reach[:, None]) & on_map
-        explored.reshape(-1)[flat[wedge]] = True
+        wedge = flat[(k[None, :] <= reach[:, None]) & on_map]
+    return _RaySamples(flat, rows, ceiling_rows, in_band, floor_return, cat, wedge)
+
+
+def sweep_frame(
+    layers: TopDownLayers,
+    start_xz_m: tuple[float, float],
+    start_heading_rad: float,
+    pose: Pose2D,
+    rays: _Rays,
+    grid: GridSpec,
+    projection: ProjectionConfig,
+    num_categories: int = NUM_CATEGORIES,
+    surface_shift_m: float = 0.001,
+    open_ids: tuple[int, ...] = (),
+) -> tuple[FrameProjection, _SweepSamples]:
+    """One frame's per-cell evidence from the house's top-down layers (module docstring).
+
+    The rays are swept only as far as their walls let any sample add evidence
+    (:func:`_wall_cuts`): the same evidence from fewer samples.
+
+    Args:
+        layers: the house's layers (world frame; their border cells are empty, as the
+            NavGrid's padding makes them).
+        start_xz_m: world ``(x, z)`` of the episode's start (the map frame's origin).
+        start_heading_rad: world heading of the start (the map frame's ``x`` axis).
+        pose: the agent's map-frame pose.
+        rays: the camera's rays (:func:`camera_rays`).
+        grid: the mapper's global grid.
+        projection: the mapper's per-frame rules.
+        num_categories: category channels ``C``.
+        open_ids: 1-based category ids of see-through objects
+            (:attr:`MapEnvConfig.see_through_categories`).
+        surface_shift_m: how much further along the ray than its surface (the face crossing,
+            or the sample) an occupant's points are binned: a millimetre, so that a point on
+            a face that lies on a cell boundary goes to the cell behind it, as the rendered
+            point's depth (a hair past the face) does.
+
+    Returns:
+        The evidence, and the samples (for perception noise).
+    """
+    phi = pose.yaw_rad + rays.angle_rad  # (W,) map-frame ray angles
+    cos_p, sin_p = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    t = rays.range_m[None, :]  # (1, K)
+    # World cell of each sample: world = start + R(map), affine in t along each ray.
+    c, s = math.cos(start_heading_rad), math.sin(start_heading_rad)
+    inv = 1.0 / layers.cell_m
+    wx0 = start_xz_m[0] - c * pose.y_m - s * pose.x_m
+    wz0 = start_xz_m[1] + s * pose.y_m - c * pose.x_m
+    ax = -(c * sin_p + s * cos_p)  # (W, 1) world x per metre of range
+    az = s * sin_p - c * cos_p
+    li = np.floor(((wz0 - layers.origin_z_m) + az * t) * inv)
+    lj = np.floor(((wx0 - layers.origin_x_m) + ax * t) * inv)
+    rows_n, cols_n = layers.shape
+    # Cells along a ray are monotonic in range: its two ends bound them all.
+    end_i, end_j = li[:, [0, -1]], lj[:, [0, -1]]
+    if end_i.min() >= 0 and end_i.max() < rows_n and end_j.min() >= 0 and end_j.max() < cols_n:
+        lflat = (li * cols_n + lj).astype(np.int64)
+    else:
+        lflat = (np.clip(li, 0, rows_n - 1) * cols_n + np.clip(lj, 0, cols_n - 1)).astype(np.int64)
+    top = np.take(layers.top_m, lflat).astype(np.float64)
+    cuts = _wall_cuts(layers, lflat, top, rays.range_m, projection.obstacle_min_height_m, open_ids)
+    box = vision_box(grid, pose, projection.vision_range_m)
+    sight = _Sight(layers, projection, grid, pose, box, (wx0, wz0), open_ids, surface_shift_m)
+    n = int(cuts.max())
+    samples = _sweep_rays(
+        sight, rays, (cos_p, sin_p, ax, az), (li[:, :n], lj[:, :n], lflat[:, :n]), top[:, :n]
+    )
+    return _binned(samples, box, projection, num_categories)
+
+
+def _binned(
+    samples: _RaySamples, box: CellBox, projection: ProjectionConfig, num_categories: int
+) -> tuple[FrameProjection, _SweepSamples]:
+    """The samples' points binned on the vision box's cells by the mapper's thresholds."""
+    flat, rows, cat = samples.flat.ravel(), samples.rows.ravel(), samples.category.ravel()
+    obstacle = _bin(flat, rows * samples.in_band.ravel(), box, projection.obstacle_min_points)
+    explored = _bin(flat, rows + samples.ceiling_rows.ravel(), box, projection.explored_min_points)
+    if projection.fill_view_wedge:
+        explored.reshape(-1)[samples.wedge] = True
     categories = np.zeros((num_categories, *box.shape), bool)
     present = []
-    is_object = (cat > 0) & (rows > 0)
-    if is_object.any():
-        for cid in np.unique(cat[is_object]):
-            sel = is_object & (cat == cid)
-            cells = _bin(flat[sel], rows[sel], box, projection.category_min_points)
+    is_object = np.flatnonzero((cat > 0) & (rows > 0))
+    if is_object.size:
+        obj_cat, obj_flat, obj_rows = cat[is_object], flat[is_object], rows[is_object]
+        for cid in np.unique(obj_cat):
+            sel = obj_cat == cid
+            cells = _bin(obj_flat[sel], obj_rows[sel], box, projection.category_min_points)
             if cells.any():
                 categories[int(cid) - 1] = cells
                 present.append(int(cid) - 1)
-    samples = _SweepSamples(flat, rows, floor_return)
-    return FrameProjection(box, obstacle, explored, categories, tuple(present)), samples
+    frame = FrameProjection(box, obstacle, explored, categories, tuple(present))
+    return frame, _SweepSamples(samples.flat[samples.floor])
 
 
 @dataclass(frozen=True, eq=False)
 class _SweepSamples:
-    flat: NDArray[np.int64]
-    rows: NDArray[np.float64]
-    floor: NDArray[np.bool_]
+    floor_cells: NDArray[np.int64]
+    """(M,) vision-box cells of the frame's floor-return samples, in ray order."""
 
 
 def _apply_noise(
@@ -490,9 +630,9 @@ def _apply_noise(
         categories[goal_index] = False
         present.discard(goal_index)
     if noise.false_positive_rate > 0 and rng.random() < noise.false_positive_rate:
-        visible = np.flatnonzero(samples.floor.ravel())
+        visible = samples.floor_cells
         if visible.size:
-            cell = int(samples.flat.ravel()[visible[rng.integers(visible.size)]])
+            cell = int(visible[rng.integers(visible.size)])
             ci, cj = divmod(cell, box.shape[1])
             goals = [category_id(goal_category_name(k)) - 1 for k in range(6)]
             spots.append((box.i0 + ci, box.j0 + cj, int(rng.choice(goals))))
@@ -535,8 +675,8 @@ class MapLevelEnv(GlobalPolicyEnv):
         map_config: MapEnvConfig | None = None,
     ) -> None:
         config = config if config is not None else GlobalEnvConfig()
-        super().__init__(config, episodes, scene_loader, BlankRenderer(config.sim.camera))
         self.map_config = map_config if map_config is not None else MapEnvConfig()
+        super().__init__(config, episodes, scene_loader, BlankRenderer(config.sim.camera))
         mapper = self.config.mapper
         self._projection = mapper.projection
         intrinsics = self.config.agent.processing_intrinsics
@@ -554,16 +694,22 @@ class MapLevelEnv(GlobalPolicyEnv):
         self._see_through_ids = tuple(
             category_id(name) for name in self.map_config.see_through_categories
         )
-        if self.map_config.rebuild_every_steps != self.config.agent.planner.rebuild_every_steps:
-            planner = replace(
-                self.config.agent.planner, rebuild_every_steps=self.map_config.rebuild_every_steps
-            )
-            self.agent.planner = LocalPlanner(planner)
-            self.agent.reset()
         n = self.coverage.counts.shape[0]
         self._area_m2 = np.zeros((n, n), np.float64)
         self._changed: CellBox | None = None
         self._false_spots: list[tuple[int, int, int]] = []
+
+    def _agent_config(self) -> AgentConfig:
+        """The rendering env's agent with this env's planner rebuild interval (the agent's
+        own planner from its first episode on: a planner swapped in after construction would
+        be undone by the agent's reset)."""
+        agent = self.config.agent
+        planner = replace(
+            agent.planner,
+            rebuild_every_steps=self.map_config.rebuild_every_steps,
+            rebuild_near_m=self.map_config.rebuild_near_m,
+        )
+        return replace(agent, planner=planner)
 
     def layers(self) -> TopDownLayers:
         """The current house's top-down layers (built once per house)."""

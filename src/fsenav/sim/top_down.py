@@ -27,6 +27,7 @@ Simplifications (each one is a difference from the rendered frames the mapper se
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import cv2
@@ -139,6 +140,11 @@ class TopDownLayers:
             face_line=face,
             base_m=base,
         )
+
+    @functools.cached_property
+    def tallest_m(self) -> float:
+        """The top of the tallest occupant (the walls'), metres above the floor."""
+        return float(self.top_m.max()) if self.top_m.size else 0.0
 
     @property
     def shape(self) -> tuple[int, int]:
