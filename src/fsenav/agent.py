@@ -260,6 +260,8 @@ class EpisodeState:
         storey_changes: ``(step, storey)`` for each change of storey, ``step`` being the
             decisions taken before the observation that showed it.
         look_turns: turns left of a look round on a reached survey goal.
+        object_goal_memo: ``(map_version, category id, object goal)`` of the last target
+            check (the map and the rejections unchanged since, its answer holds).
     """
 
     rng: np.random.Generator
@@ -295,6 +297,7 @@ class EpisodeState:
     storey_visits: dict[int, int] = field(default_factory=lambda: {0: 1})
     storey_changes: list[tuple[int, int]] = field(default_factory=list)
     look_turns: int = 0
+    object_goal_memo: tuple[int, int, LongTermGoal | None] | None = None
 
     @classmethod
     def fresh(cls, seed: int, global_size_cells: int, top_k: int) -> EpisodeState:
@@ -801,6 +804,17 @@ class NavAgent:
         return LongTermGoal(np.array([[i + i0, j + j0]], np.int64), "survey")
 
     def _object_goal(self, cat_id: int) -> LongTermGoal | None:
+        """The target category's largest component on the local map (None: too small or
+        none), checked once per fused observation (a decision and a host ask again)."""
+        state = self.state
+        memo = state.object_goal_memo
+        if memo is not None and memo[:2] == (state.map_version, cat_id):
+            return memo[2]
+        goal = self._find_object_goal(cat_id)
+        state.object_goal_memo = (state.map_version, cat_id, goal)
+        return goal
+
+    def _find_object_goal(self, cat_id: int) -> LongTermGoal | None:
         channel = self.mapper.local_map[map_channel(cat_id)] > 0
         rejected = self.state.rejected_global
         if rejected is not None:  # components that verification rejected are no goal
@@ -979,6 +993,7 @@ class NavAgent:
         if state.rejected_global is None:
             state.rejected_global = np.zeros_like(phase.component)
         state.rejected_global |= phase.component
+        state.object_goal_memo = None  # the rejected component is no goal any more
         state.verify_phase = None
         state.verdicts.append(phase.verdict(False))
         state.goal = None

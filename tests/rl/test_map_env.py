@@ -266,8 +266,9 @@ def test_resuming_a_run_of_the_other_world_is_refused(
 
 def test_a_resumed_run_keeps_its_saved_map_env(tmp_path: Path) -> None:
     """The MapEnvConfig saved in OUT/config.json is what a resume uses (rebuild every 3 plans
-    saved, 5 asked: 3); a run saved without one gets the defaults; a saved one that is not a
-    MapEnvConfig is a TrainError naming the file."""
+    saved, the default asked: 3); one saved without the near check keeps none; a run saved
+    without a MapEnvConfig gets the defaults; a saved one that is not a MapEnvConfig is a
+    TrainError naming the file."""
     config = TrainConfig.from_preset(
         "fse",
         "debug",
@@ -281,6 +282,9 @@ def test_a_resumed_run_keeps_its_saved_map_env(tmp_path: Path) -> None:
     asked = replace(config, map_env=MapEnvConfig())
     assert saved_map_env(asked) == MapEnvConfig(rebuild_every_steps=3)
     assert saved_map_env(asked).see_through_categories == ("bookshelf",)  # a JSON list back
+    del saved["map_env"]["rebuild_near_m"]  # saved before the near check existed: none
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    assert saved_map_env(asked) == MapEnvConfig(rebuild_every_steps=3, rebuild_near_m=None)
     del saved["map_env"]
     (tmp_path / "config.json").write_text(json.dumps(saved))
     assert saved_map_env(asked) == MapEnvConfig()

@@ -81,6 +81,11 @@ def register(sub: SubParsers) -> None:
         help="the map-level env's planner rebuilds its traversable map every N plans",
     )  # fmt: skip
     add_field(
+        train, "--rebuild-near", TrainBenchConfig, "rebuild_near_m", type=float, metavar="M",
+        help="the map-level env's planner also rebuilds once obstacles within M metres of the "
+        "agent changed (default %(default)s)",
+    )  # fmt: skip
+    add_field(
         train, "--sr-episodes", TrainBenchConfig, "sr_episodes", type=int, metavar="N",
         help="whole episodes on which the checkpoint's SR is measured in both envs (0: none)",
     )  # fmt: skip
@@ -182,6 +187,7 @@ def _bench_train(args: argparse.Namespace) -> int:
         speed_decisions=args.speed_decisions,
         seed=args.seed,
         rebuild_every_steps=args.rebuild_every,
+        rebuild_near_m=args.rebuild_near,
         world=args.world,
         sr_episodes=args.sr_episodes,
         checkpoint=args.checkpoint,

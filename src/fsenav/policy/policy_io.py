@@ -35,6 +35,7 @@ Actions:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Final, Literal
 
@@ -159,15 +160,19 @@ def crop_origin_ij(context: GlobalStepContext, size_cells: int) -> tuple[int, in
     return ai - size_cells // 2, aj - size_cells // 2
 
 
-def _crop(stack: NDArray[np.float32], origin: tuple[int, int], n: int) -> NDArray[np.float32]:
-    """(C, n, n) window of ``stack`` (C, H, W) starting at ``origin``, zeros outside."""
-    out = np.zeros((stack.shape[0], n, n), np.float32)
-    h, w = stack.shape[1:]
+def _crop(stacks: Sequence[NDArray[Any]], origin: tuple[int, int], n: int) -> NDArray[np.float32]:
+    """(C, n, n) float32 window of the channels of ``stacks`` (each (C_k, H, W), joined in
+    order) starting at ``origin``, zeros outside: each stack is copied once, into the window."""
+    out = np.zeros((sum(len(stack) for stack in stacks), n, n), np.float32)
+    h, w = stacks[0].shape[1:]
     i0, j0 = origin
     si, sj = max(i0, 0), max(j0, 0)
     ei, ej = min(i0 + n, h), min(j0 + n, w)
     if si < ei and sj < ej:
-        out[:, si - i0 : ei - i0, sj - j0 : ej - j0] = stack[:, si:ei, sj:ej]
+        c = 0
+        for stack in stacks:
+            out[c : c + len(stack), si - i0 : ei - i0, sj - j0 : ej - j0] = stack[:, si:ei, sj:ej]
+            c += len(stack)
     return out
 
 
@@ -181,15 +186,20 @@ def max_pool(maps: NDArray[np.float32], pool: int) -> NDArray[np.float32]:
     return pooled.numpy()
 
 
-def map_channels(context: GlobalStepContext, config: PolicyIOConfig) -> NDArray[np.float32]:
-    """(C, L, L) local-window channels in the order of the ``map`` observation (before crop)."""
+def _channel_parts(context: GlobalStepContext, config: PolicyIOConfig) -> list[NDArray[Any]]:
+    """The (C_k, L, L) local-window stacks whose channels, in order, make the ``map``."""
     k = config.num_semantic_channels
     parts = [
         context.local_map[: k + 2] if config.include_location_channels else context.local_map[:k]
     ]
     if config.uses_frontier_map:
         parts.append(context.candidates.channels[: config.num_frontiers])
-    return np.concatenate(parts, axis=0).astype(np.float32, copy=False)
+    return parts
+
+
+def map_channels(context: GlobalStepContext, config: PolicyIOConfig) -> NDArray[np.float32]:
+    """(C, L, L) local-window channels in the order of the ``map`` observation (before crop)."""
+    return np.concatenate(_channel_parts(context, config), axis=0).astype(np.float32, copy=False)
 
 
 def build_observation(context: GlobalStepContext, config: PolicyIOConfig) -> dict[str, Any]:
@@ -203,7 +213,7 @@ def build_observation(context: GlobalStepContext, config: PolicyIOConfig) -> dic
         raise PolicyIOError(
             f"local map is {context.local_map.shape[1:]}, the policy expects ({n}, {n})"
         )
-    crop = _crop(map_channels(context, config), crop_origin_ij(context, n), n)
+    crop = _crop(_channel_parts(context, config), crop_origin_ij(context, n), n)
     goal = task_id(category_name(context.goal_category_id))
     return {
         "map": max_pool(crop, config.pool),

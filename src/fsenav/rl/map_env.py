@@ -146,17 +146,20 @@ class MapEnvConfig:
     """House layer cells per map cell edge (2: 2.5 cm layer cells for 5 cm map cells).
     Finer layers keep chair legs and a cell's occupant nearer its true outline: same-pose
     obstacle IoU 0.71 with 1, 0.83 with 2 on 4 tune episodes, at the same ray samples."""
-    rebuild_every_steps: int = 5
+    rebuild_every_steps: int = 25
     """The agent's planner rebuilds its traversable map every this many plans
     (:attr:`fsenav.planning.PlannerConfig.rebuild_every_steps`; 1: every plan, as in the
-    rendering env). 5 cuts the planner's time per frame ~4x (Fast Marching was the largest
-    cost once frames were gone) at no measured loss of map IoU (``fsenav bench train``), but
-    not of success: the committed fse policy reaches the goal of tune episode
-    house_3000000_001 with 1 (433 steps) and runs out of its 500 steps with 5."""
-    rebuild_near_m: float | None = None
+    rendering env), and sooner where :attr:`rebuild_near_m` says so. Fast Marching after
+    each rebuild was the largest cost once frames were gone. With 5 and no near check, the
+    committed fse policy ran out of its 500 steps on tune episode house_3000000_001 (reached
+    in 433 with 1); 25 with the 1 m check reaches all 4 SR episodes of ``fsenav bench
+    train``, as 1 does."""
+    rebuild_near_m: float | None = 1.0
     """Between rebuilds, the planner rebuilds all the same once an obstacle cell within this
-    distance of the agent changed (:attr:`fsenav.planning.PlannerConfig.rebuild_near_m`;
-    None: only every ``rebuild_every_steps``)."""
+    distance of the agent (Chebyshev) changed
+    (:attr:`fsenav.planning.PlannerConfig.rebuild_near_m`; None: only every
+    ``rebuild_every_steps``): what the agent is about to walk into is never ignored, walls
+    seen far away wait for the next rebuild."""
     see_through_categories: tuple[str, ...] = ("bookshelf",)
     """Objects whose insides the camera sees into (open shelves): their cells add points to
     every row still open but hide nothing behind them (the shelf's back stands at a wall).

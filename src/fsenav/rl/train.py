@@ -443,7 +443,8 @@ def _check_resume(config: TrainConfig) -> TrainState:
 def saved_map_env(config: TrainConfig) -> MapEnvConfig:
     """The :class:`MapEnvConfig` of the run saved in ``config.out`` (what a resume keeps).
 
-    Runs saved before the field existed get the defaults.
+    Runs saved before the field existed get the defaults; a saved one from before
+    :attr:`MapEnvConfig.rebuild_near_m` existed keeps planning without the near check.
 
     Raises:
         TrainError: the saved field does not describe a MapEnvConfig (one line).
@@ -454,6 +455,7 @@ def saved_map_env(config: TrainConfig) -> MapEnvConfig:
         return MapEnvConfig()
     try:
         fields = dict(saved)
+        fields.setdefault("rebuild_near_m", None)  # saved before the near check existed
         noise = PerceptionNoiseConfig(**fields.pop("noise", {}))
         if "see_through_categories" in fields:
             fields["see_through_categories"] = tuple(fields["see_through_categories"])
