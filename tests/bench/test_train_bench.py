@@ -14,7 +14,8 @@ from fsenav.rl.global_env import GlobalEnvConfig
 
 def test_a_tiny_train_benchmark_reports_every_figure() -> None:
     """Debug preset, one house, one episode, one decision, one worker: every IoU lies in
-    [0, 1] (or is NaN for an empty goal channel), both rates are positive, the ratio is theirs."""
+    [0, 1] (or is NaN for an empty goal channel), both rates (per wall and per CPU second) are
+    positive, each ratio is theirs."""
     config = TrainBenchConfig(
         preset="debug",
         houses=1,
@@ -34,6 +35,10 @@ def test_a_tiny_train_benchmark_reports_every_figure() -> None:
     assert result["render_frames_per_s"] > 0 and result["map_frames_per_s"] > 0
     assert math.isclose(
         result["speedup"], result["map_frames_per_s"] / result["render_frames_per_s"]
+    )
+    assert result["render_frames_per_cpu_s"] > 0 and result["map_frames_per_cpu_s"] > 0
+    assert math.isclose(
+        result["cpu_speedup"], result["map_frames_per_cpu_s"] / result["render_frames_per_cpu_s"]
     )
     assert "render_sr" not in result  # sr_episodes=0: no SR run
 

@@ -229,6 +229,36 @@ def test_maps_match_the_rendered_ones_on_one_house(debug_config: GlobalEnvConfig
     render.close()
 
 
+def _episode_ends(env: GlobalPolicyEnv, seed: int, episodes: int) -> list[tuple[bool, bool, int]]:
+    """(terminated, truncated, episode frames) of whole episodes with the first valid action."""
+    ends = []
+    env.reset(seed=seed)
+    for _ in range(episodes):
+        while True:
+            _, _, term, trunc, info = env.step(int(np.flatnonzero(env.action_masks())[0]))
+            if term or trunc:
+                ends.append((term, trunc, int(info["episode_frames"])))
+                env.reset()
+                break
+    return ends
+
+
+def test_episodes_end_by_the_rendering_envs_rules(
+    map_env: MapLevelEnv, fse_env: GlobalPolicyEnv
+) -> None:
+    """Whole debug episodes (step limit 100) in both envs end alike: truncated exactly at the
+    limit, or terminated (STOP) before it, never both; and the map-level env's agent, like
+    the rendering env's, reaches the goal of some episode (a STOP that ends it early)."""
+    limit = map_env.config.sim.max_steps
+    assert limit == fse_env.config.sim.max_steps == 100
+    for env in (map_env, fse_env):
+        ends = _episode_ends(env, 3, 4)
+        for term, trunc, frames in ends:
+            assert term != trunc
+            assert frames == limit if trunc else frames < limit
+        assert any(term for term, _, _ in ends)
+
+
 # --------------------------------------------------------------------------- bad input
 
 

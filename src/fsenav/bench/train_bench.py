@@ -19,10 +19,15 @@ Speed: env frames (low-level steps) per second of each env in a ``SubprocVecEnv`
 after one warm-up step, on ``speed_houses`` houses (house generation, scene upload and layers
 happen before the clock starts), in one run, and their ratio; the two envs' global steps
 alternate, each timed alone, so that load from other jobs on a shared machine falls on both.
+The same frames over the CPU seconds the workers spent (``*_frames_per_cpu_s``,
+``cpu_speedup``) measure the envs' own cost where such load makes the wall clock unfair (a
+worker waiting for a core costs wall time, not CPU time).
 """
 
 from __future__ import annotations
 
+import math
+import os
 import time
 from dataclasses import dataclass, replace
 from functools import partial
@@ -231,13 +236,44 @@ def _venv(
     return SubprocVecEnv([make for _ in range(workers)])
 
 
-def _timed_step(venv: SubprocVecEnv, rng: np.random.Generator) -> tuple[int, float]:
-    """One step of every worker with random valid actions: (env frames, wall seconds)."""
+def _timed_step(venv: SubprocVecEnv, rng: np.random.Generator) -> tuple[int, float, float]:
+    """One step of every worker with random valid actions: (env frames, wall seconds, CPU
+    seconds of the workers)."""
+    cpu = workers_cpu_s(venv)
     start = time.perf_counter()
     masks = venv.env_method("action_masks")
     actions = np.array([int(rng.choice(np.flatnonzero(m))) for m in masks])
     _, _, _, infos = venv.step(actions)
-    return sum(int(info.get("frames", 0)) for info in infos), time.perf_counter() - start
+    wall = time.perf_counter() - start
+    frames = sum(int(info.get("frames", 0)) for info in infos)
+    return frames, wall, workers_cpu_s(venv) - cpu
+
+
+def workers_cpu_s(venv: SubprocVecEnv) -> float:
+    """CPU seconds (user + system) the worker processes of ``venv`` have used so far, from
+    Linux's ``/proc/PID/stat`` (clock ticks, 10 ms); NaN where it cannot be read."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for process in venv.processes:
+        try:
+            stat = Path(f"/proc/{process.pid}/stat").read_text(encoding="ascii")
+        except OSError:
+            return math.nan
+        fields = stat.rsplit(")", 1)[1].split()  # after the command name: field 3 on
+        total += (int(fields[11]) + int(fields[12])) / tick  # fields 14, 15: utime, stime
+    return total
+
+
+@dataclass(frozen=True)
+class EnvSpeed:
+    """Env frames per second of one world's workers (:func:`frames_per_second`)."""
+
+    frames_per_s: float
+    """Frames over the wall seconds of their steps."""
+    frames_per_cpu_s: float
+    """Frames over the CPU seconds the workers spent in those steps: what the env's own work
+    costs, however much other jobs on a shared machine slow the wall clock (NaN without
+    ``/proc``)."""
 
 
 def frames_per_second(
@@ -247,12 +283,13 @@ def frames_per_second(
     decisions: int,
     seed: int,
     map_config: MapEnvConfig | None = None,
-) -> dict[str, float]:
+) -> dict[str, EnvSpeed]:
     """Env frames/s of ``workers`` ``SubprocVecEnv`` workers of each world in ``sims``.
 
     The worlds' global steps alternate (one step of each in turn, each timed alone while the
     others' workers wait), so that a machine shared with other jobs slows them alike: their
-    ratio holds where their absolute rates do not.
+    ratio holds where their absolute rates do not. The workers' CPU seconds are counted
+    too, a rate that other jobs' load hardly moves.
     """
     venvs = {sim: _venv(env_config, sim, workers, map_config) for sim in sims}
     try:
@@ -262,14 +299,14 @@ def frames_per_second(
             venv.reset()
             rngs[sim] = np.random.default_rng(seed)
             _timed_step(venv, rngs[sim])  # warm-up: scene layers, caches
-        frames = dict.fromkeys(sims, 0)
-        seconds = dict.fromkeys(sims, 0.0)
+        totals = {sim: np.zeros(3) for sim in sims}
         for _ in range(decisions):
             for sim, venv in venvs.items():
-                n, dt = _timed_step(venv, rngs[sim])
-                frames[sim] += n
-                seconds[sim] += dt
-        return {sim: frames[sim] / seconds[sim] for sim in sims}
+                totals[sim] += _timed_step(venv, rngs[sim])
+        return {
+            sim: EnvSpeed(float(f / wall), float(f / cpu) if cpu > 0 else math.nan)
+            for sim, (f, wall, cpu) in totals.items()
+        }
     finally:
         for venv in venvs.values():
             venv.close()
@@ -305,7 +342,10 @@ def run_train_benchmark(config: TrainBenchConfig) -> dict[str, Any]:
     result["workers"] = config.workers
     result["rebuild_every_steps"] = config.rebuild_every_steps
     result["rebuild_near_m"] = config.rebuild_near_m
-    result["render_frames_per_s"] = fps["render"]
-    result["map_frames_per_s"] = fps["map"]
-    result["speedup"] = fps["map"] / fps["render"]
+    result["render_frames_per_s"] = fps["render"].frames_per_s
+    result["map_frames_per_s"] = fps["map"].frames_per_s
+    result["speedup"] = fps["map"].frames_per_s / fps["render"].frames_per_s
+    result["render_frames_per_cpu_s"] = fps["render"].frames_per_cpu_s
+    result["map_frames_per_cpu_s"] = fps["map"].frames_per_cpu_s
+    result["cpu_speedup"] = fps["map"].frames_per_cpu_s / fps["render"].frames_per_cpu_s
     return result

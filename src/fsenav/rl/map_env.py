@@ -9,12 +9,16 @@ frontiers and observation 11 %. A ray-cast renderer for the unchanged mapper (de
 could remove at most the 16 %; a sweep written straight into the map (design "b", this
 module) removes frame and projection (29 %) and keeps every rule downstream of the map
 (frontiers, masks, planner, collisions, reward) literally the same code. On top of it the
-env keeps the coverage reward's explored area per changed block (the same rewards, 10 % less)
-and lets the planner rebuild its traversable map every :attr:`MapEnvConfig.rebuild_every_steps`
-plans (the planner's time ~4x smaller). What remains per frame is the sweep itself (numpy,
-160 rays x 200 samples: as costly per frame as rendering and projecting were), the remaining
-Fast Marching and the global step's frontier and observation work, shared with the rendering
-env; figures in BENCHMARKS.md.
+env keeps the coverage reward's explored area per changed block (the same rewards, 10 % less),
+sweeps each frame only a few samples past its rays' walls (:func:`_wall_cuts`; the same
+evidence), and lets its planner keep its traversable map (and so its distance field) for up to
+:attr:`MapEnvConfig.rebuild_every_steps` plans while no obstacle within
+:attr:`MapEnvConfig.rebuild_near_m` of the agent changed. The same profile of this env then
+puts its time per low-level step at: the sweep 39 %, the planner 26 % (Fast Marching 16 %),
+the global step's frontiers and observation 15 %, the simulator's step 6 %, fusion 5 %, the
+reward 4 %. The sweep (numpy, 160 rays x up to 200 samples) costs about what rendering and
+projecting did, and the rest is the agent's own work, the same code as in the rendering env:
+that is why the map-level env is a few times, not 20 times, faster; figures in BENCHMARKS.md.
 
 One low-level step, per image column of the camera (``W`` rays on the ground plane through
 the camera, at the column's angle), sampled every :attr:`MapEnvConfig.step_cells` (half a map
@@ -49,8 +53,8 @@ cell: one 2.5 cm layer cell) out to the vision range:
 Motion, collisions, episodes, metrics, reward and episode ends are the rendering env's own:
 the simulator (:class:`~fsenav.sim.env.ObjectNavEnv`) runs with a renderer that draws
 nothing (:class:`BlankRenderer`), and :class:`MapLevelEnv` overrides only how an observation
-reaches the agent (and, by default, how often its planner rebuilds its map). Simplifications
-against rendered frames, each one a difference in the maps:
+reaches the agent and, by default, when its planner rebuilds its map. Simplifications
+against rendered frames, each one a difference in the maps or the trajectories:
 
 * the layers' (:mod:`fsenav.sim.top_down`): one occupant per cell, the tallest, solid from
   its base to its top: no floor seen under tables or between chair legs, nothing seen over
@@ -58,8 +62,12 @@ against rendered frames, each one a difference in the maps:
   middle of a room would show what is behind it);
 * a cell's face is its tallest vertical face only (a box's corner cell has two), the ray's
   other samples (floor, tops) bin their points where they lie, within 2.5 cm of the surface;
-* ground-truth segmentation only; the planner ignores obstacles seen in the last
-  ``rebuild_every_steps - 1`` plans unless it collides.
+* ground-truth segmentation only;
+* the planner keeps its traversable map for up to ``rebuild_every_steps`` (25) plans unless
+  the goal or the local window changes, it collides, or an obstacle cell within
+  ``rebuild_near_m`` (1 m) of the agent changes: walls seen farther away wait for the next
+  rebuild (the trajectories part from the rendering env's sooner; measured by the
+  same-action IoU and the SR of ``fsenav bench train``).
 
 Same poses as the rendering env (``fsenav bench train``, 6 tune episodes): explored IoU
 0.98, obstacle 0.86 (median).
