@@ -83,7 +83,7 @@ def register(sub: SubParsers) -> None:
     add_field(
         train, "--rebuild-near", TrainBenchConfig, "rebuild_near_m", type=float, metavar="M",
         help="the map-level env's planner also rebuilds once obstacles within M metres of the "
-        "agent changed (default %(default)s)",
+        "agent changed",
     )  # fmt: skip
     add_field(
         train, "--sr-episodes", TrainBenchConfig, "sr_episodes", type=int, metavar="N",

@@ -18,7 +18,8 @@ puts its time per low-level step at: the sweep 39 %, the planner 26 % (Fast Marc
 the global step's frontiers and observation 15 %, the simulator's step 6 %, fusion 5 %, the
 reward 4 %. The sweep (numpy, 160 rays x up to 200 samples) costs about what rendering and
 projecting did, and the rest is the agent's own work, the same code as in the rendering env:
-that is why the map-level env is a few times, not 20 times, faster; figures in BENCHMARKS.md.
+that is why the map-level env costs 1.3-1.6 times less CPU per frame than the rendering env,
+not 20 times; figures in BENCHMARKS.md.
 
 One low-level step, per image column of the camera (``W`` rays on the ground plane through
 the camera, at the column's angle), sampled every :attr:`MapEnvConfig.step_cells` (half a map
