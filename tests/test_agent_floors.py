@@ -20,6 +20,7 @@ from fsenav.core.actions import Action
 from fsenav.core.categories import OBSTACLE_CHANNEL
 from fsenav.core.geometry import heading_to_quaternion
 from fsenav.core.observations import CameraConfig, ObservationFieldError, PoseCheckConfig
+from fsenav.mapping.floors import FloorConfig
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.classical import NearestFrontierSelector
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
@@ -89,19 +90,21 @@ def test_storey_change_is_seen_leaving_the_landing_and_coming_back(
 ) -> None:
     """Climbing, the elevation is 1.26 m on the landing (observations 8-11) and 1.44 m on the
     first tread above it (observation 12): more than half the 2.7 m storey guess (1.35 m)
-    above the only known floor, a new storey 1. Coming down, the first landing observation
-    (19 + 6 + 8 = 33) is nearer the ground floor (1.26 m) than storey 1's (1.44 m): storey 0
-    again. Storey 1's floor is its guess, 2.7 m (the walk never steps level on it)."""
+    above the only known floor, a new storey 1. Coming down, the landing (observations
+    19 + 6 + 8 = 33 to 36) is nearer the ground floor (1.26 m) than storey 1's (1.44 m), but
+    by 0.18 m only, less than the 0.25 m hysteresis: still storey 1; the first tread below it
+    (observation 37, 1.08 m) is 0.54 m nearer: storey 0 again. Storey 1's floor is its guess,
+    2.7 m (the walk never steps level on it)."""
     agent = _agent()
     _walk(climb_env, agent)
-    assert agent.state.storey_changes == [(12, 1), (33, 0)]
+    assert agent.state.storey_changes == [(12, 1), (37, 0)]
     assert agent.state.storey == 0 and sorted(agent.state.storeys) == [0, 1]
     assert agent.state.storey_floors_m == {0: 0.0, 1: pytest.approx(2.7, abs=1e-6)}
 
 
 def test_ground_map_is_restored_unchanged_on_return(climb_env: ObjectNavEnv) -> None:
     """The ground-storey map as it was after the last ground observation (11) is the one the
-    agent takes up again at observation 33, cell for cell, and the same mapper object: the
+    agent takes up again at observation 37, cell for cell, and the same mapper object: the
     storey above was mapped on its own map (whose cells the ground map never got)."""
     agent = _agent()
     kept: dict[str, np.ndarray] = {}
@@ -110,7 +113,7 @@ def test_ground_map_is_restored_unchanged_on_return(climb_env: ObjectNavEnv) -> 
         if k == 12:  # after observation 11, before the first one upstairs
             kept["ground"] = agent.mapper.global_map.copy()
             kept["mapper"] = agent.mapper  # type: ignore[assignment]
-        if k == 33:  # before the first observation back on the landing
+        if k == 37:  # before the first observation back on the ground storey
             kept["at_return"] = agent.state.storeys[0].mapper.global_map.copy()
             kept["upper"] = agent.mapper.global_map.copy()
 
@@ -167,12 +170,14 @@ def test_elevation_jump_of_more_than_a_storey_is_refused(climb_env: ObjectNavEnv
     assert agent.state.map_version == version + 1
 
 
-@pytest.mark.parametrize(("index", "steps", "change_step"), [(0, 230, 170), (2, 205, 139)])
+@pytest.mark.parametrize(("index", "steps", "change_step"), [(0, 220, 172), (2, 205, 139)])
 def test_frontier_agent_finds_the_tv_upstairs(index: int, steps: int, change_step: int) -> None:
     """Frontier method, ground-truth segmentation, from the ground floor: the agent surveys
     the ground storey until it sees the stair's foot (episode 0 starts beside the walled
     flight, episode 2 in front of its foot), climbs on a stairway goal, changes storey once
-    and stops at the tv on storey 1."""
+    and stops at the tv on storey 1. In episode 0 the stairs are seen at step 151, past
+    ``new_storey_after_steps`` (100): they are chosen before the frontier the survey left
+    (without that rule only at step 159, when it is reached: 230 steps)."""
     env = _env(_episodes())
     agent = _agent()
     obs, info = env.reset(options={"episode_index": index})
@@ -200,3 +205,29 @@ def test_without_elevation_the_agent_keeps_one_map() -> None:
     env.close()
     assert agent.state.storeys == {} and agent.state.storey_changes == []
     assert agent.mapper is mapper
+
+
+def test_seen_stairs_to_a_new_storey_are_chosen_after_new_storey_after_steps() -> None:
+    """Episode 0 with ``new_storey_after_steps`` 1,000,000 (stairs only once the storey has
+    no frontier left): the agent goes on to the frontier beside the stair's foot and climbs
+    on a stairway goal at step 159 only, changing storey at 170 and stopping after 230 steps,
+    ten more than with the default (100) rule."""
+    env = _env(_episodes())
+    agent = NavAgent(
+        NearestFrontierSelector(),
+        GroundTruthSegmenter(),
+        dataclasses.replace(_agent().config, floors=FloorConfig(new_storey_after_steps=10**6)),
+    )
+    obs, info = env.reset(options={"episode_index": 0})
+    agent.reset(seed=0)
+    first_stairs = None
+    while True:
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+        goal = agent.state.goal
+        if first_stairs is None and goal is not None and goal.kind == "stairs":
+            first_stairs = agent.state.step
+        if terminated or truncated:
+            break
+    env.close()
+    assert info["success"] and info["steps"] == 230
+    assert first_stairs == 159 and agent.state.storey_changes == [(170, 1)]

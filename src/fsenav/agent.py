@@ -82,12 +82,13 @@ from fsenav.mapping import (
 from fsenav.mapping.floors import (
     FloorConfig,
     refine_floor,
+    seen_box,
     stairs_cells,
     stairway_cells,
     storey_at,
     surface_heights,
 )
-from fsenav.mapping.projection import ProjectionConfig, frame_points
+from fsenav.mapping.projection import CellBox, ProjectionConfig, frame_points, vision_box
 from fsenav.perception.segmenter import GroundTruthSegmenter, Segmenter
 from fsenav.planning import (
     EmptyGoalError,
@@ -193,9 +194,12 @@ class StoreyMaps:
         stairs_excluded: (G, G) bool stair cells around reached or unreachable stairway
             goals (frontier goals do not exclude stairs: the stairs are often seen from
             the frontiers beside their foot, which the agent has reached).
-        stairs_local: (L, L) int8 stairs of the local window (+1 up, -1 down), cached for
-            ``stairs_version``.
-        stairs_version: the episode's ``map_version`` of ``stairs_local`` (-1 = none).
+        stairs: (G, G) int8 stairs (+1 up, -1 down; :func:`fsenav.mapping.floors.stairs_cells`),
+            brought up to date for ``stairs_version`` (see :meth:`NavAgent._stairs_local`).
+        stairs_version: the episode's ``map_version`` of ``stairs`` (-1 = none).
+        stairs_floor_m: the storey's floor ``stairs`` was judged against (None = never).
+        stairs_box: the cells whose surfaces changed since ``stairs_version`` (the vision
+            boxes of the frames fused since, as one rectangle; None = none).
     """
 
     mapper: SemanticMapper
@@ -204,8 +208,10 @@ class StoreyMaps:
     surface_m: NDArray[np.float32]
     tall: NDArray[np.bool_]
     stairs_excluded: NDArray[np.bool_]
-    stairs_local: NDArray[np.int8] | None = None
+    stairs: NDArray[np.int8]
     stairs_version: int = -1
+    stairs_floor_m: float | None = None
+    stairs_box: CellBox | None = None
 
 
 @dataclass(eq=False)
@@ -625,7 +631,7 @@ class NavAgent:
                 state.storey_floors_m[state.storey] = refine_floor(
                     elevation_m, guess_m, state.storey_floors_m[state.storey], entry_m, floors
                 )
-        storey = storey_at(elevation_m, state.storey_floors_m, floors)
+        storey = storey_at(elevation_m, state.storey_floors_m, floors, state.storey)
         if storey != state.storey:
             if storey not in state.storeys:
                 entry_m = state.storey_floors_m[state.storey]
@@ -680,7 +686,13 @@ class NavAgent:
         g = self.config.mapper.global_size_cells
         surface = np.full((g, g), np.nan, np.float32)
         return StoreyMaps(
-            mapper, planner, excluded, surface, np.zeros((g, g), bool), np.zeros((g, g), bool)
+            mapper,
+            planner,
+            excluded,
+            surface,
+            np.zeros((g, g), bool),
+            np.zeros((g, g), bool),
+            np.zeros((g, g), np.int8),
         )
 
     def _map_surface(self, depth_m: NDArray[np.float32], pose: Pose2D) -> NDArray[np.float32]:
@@ -706,6 +718,7 @@ class NavAgent:
         keep = (points.range_m <= mapper.vision_range_m) & (i >= 0) & (i < g) & (j >= 0) & (j < g)
         maps = self.state.storeys[self.state.storey]
         surface_heights(points, camera_m, keep, (i, j), maps.surface_m, maps.tall, floors)
+        maps.stairs_box = vision_box(grid, pose, mapper.vision_range_m).union(maps.stairs_box)
         above_m = points.height_m - self.state.storey_floors_m[self.state.storey]
         other = above_m < -floors.min_storey_height_m
         if abs(rise_m) > floors.floor_tolerance_m:
@@ -717,19 +730,43 @@ class NavAgent:
         return cut
 
     def _stairs_local(self) -> NDArray[np.int8] | None:
-        """The current storey's stairs in the local window (None without ``elevation``)."""
+        """The current storey's stairs in the local window (None without ``elevation``; a
+        read-only view of :attr:`StoreyMaps.stairs`).
+
+        Only cells a frame can change are judged again: those of the vision boxes fused
+        since the last call, each judged with the cells within ``stairs_context_m`` around
+        them (a flight crossing the box's edge keeps its foot and treads beyond it); the
+        others keep their labels, as their surfaces did not change. A refined floor (every
+        height above it changes) judges every seen cell again.
+        """
         state = self.state
         maps = state.storeys.get(state.storey)
         if maps is None:
             return None
-        if maps.stairs_local is None or maps.stairs_version != state.map_version:
-            (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+        if maps.stairs_version != state.map_version:
             floor_m = state.storey_floors_m[state.storey]
-            window = maps.surface_m[i0 : i0 + n, j0 : j0 + n] - floor_m
-            tall = maps.tall[i0 : i0 + n, j0 : j0 + n]
-            maps.stairs_local = stairs_cells(window, tall, self.config.floors)
+            box = maps.stairs_box
+            if maps.stairs_floor_m != floor_m:
+                box = seen_box(maps.surface_m)
+            if box is not None:
+                self._judge_stairs(maps, box, floor_m)
+            maps.stairs_floor_m, maps.stairs_box = floor_m, None
             maps.stairs_version = state.map_version
-        return maps.stairs_local
+        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+        return maps.stairs[i0 : i0 + n, j0 : j0 + n]
+
+    def _judge_stairs(self, maps: StoreyMaps, box: CellBox, floor_m: float) -> None:
+        """Label the cells of ``box`` in ``maps.stairs``, judged on ``box`` grown by
+        ``stairs_context_m`` (:func:`fsenav.mapping.floors.stairs_cells`)."""
+        floors = self.config.floors
+        grow = math.ceil(floors.stairs_context_m / self.config.mapper.cell_m)
+        g = maps.stairs.shape[0]
+        i0, j0 = max(box.i0 - grow, 0), max(box.j0 - grow, 0)
+        i1, j1 = min(box.i1 + grow, g), min(box.j1 + grow, g)
+        labels = stairs_cells(
+            maps.surface_m[i0:i1, j0:j1] - floor_m, maps.tall[i0:i1, j0:j1], floors
+        )
+        maps.stairs[box.slices] = labels[box.i0 - i0 : box.i1 - i0, box.j0 - j0 : box.j1 - j0]
 
     def _off_stairs(self, context: GlobalStepContext) -> GlobalStepContext:
         """``context`` with the stairs as obstacles, for the random wander of an explored
@@ -740,18 +777,33 @@ class NavAgent:
             return context
         return replace(context, obstacle=context.obstacle | (stairs != 0))
 
-    def _stairway_goal(self, direction: int = 0) -> LongTermGoal | None:
+    def _new_storey_goal(self) -> LongTermGoal | None:
+        """Seen stairs to a storey never entered, once the agent has spent
+        ``new_storey_after_steps`` steps on this one (None without ``elevation``, before, or
+        with no such stairs seen): exploration goes on upstairs (downstairs) before this
+        storey's frontiers run out."""
+        state = self.state
+        if not state.storeys:
+            return None
+        entered = state.storey_changes[-1][0] if state.storey_changes else 0
+        if state.step - entered < self.config.floors.new_storey_after_steps:
+            return None
+        return self._stairway_goal(limit=1)
+
+    def _stairway_goal(self, direction: int = 0, limit: int | None = None) -> LongTermGoal | None:
         """The stair cells farthest from the floor, not excluded (None: no stairs seen);
         ``direction`` +1 / -1: only stairs going up / down.
 
-        Stairs to a storey entered ``max_storey_visits`` times already are not offered: two
-        storeys without frontiers would otherwise send the agent up and down for good.
+        Stairs to a storey entered ``limit`` times already (by default ``max_storey_visits``)
+        are not offered: two storeys without frontiers would otherwise send the agent up and
+        down for good.
         """
         stairs = self._stairs_local()
         if stairs is None:
             return None
         state = self.state
-        limit = self.config.floors.max_storey_visits
+        if limit is None:
+            limit = self.config.floors.max_storey_visits
         ways = [
             w
             for w in (1, -1)
@@ -823,6 +875,9 @@ class NavAgent:
                 onward = self._stairway_goal(way)
                 if onward is not None:
                     return onward
+        early = self._new_storey_goal()
+        if early is not None:
+            return early
         context = self.global_step_context()
         try:
             return self.selector.select(context)

@@ -40,6 +40,34 @@ def test_storey_at_is_the_nearest_floor_or_a_new_one(
     assert storey_at(elevation_m, floors_m, CONFIG) == expected
 
 
+def _storeys(
+    trace_m: list[float], floors_m: dict[int, float], start: int, hysteresis: bool
+) -> list[int]:
+    """The storey after each elevation of ``trace_m``, each decision from the last."""
+    storey, out = start, []
+    for elevation_m in trace_m:
+        storey = storey_at(elevation_m, floors_m, CONFIG, storey if hysteresis else None)
+        out.append(storey)
+    return out
+
+
+HOMES = {0: 0.0, 1: 2.989}
+"""Floors of a homes house whose landing (1.494 m) is half a storey up: risers of 0.187 m."""
+
+
+def test_stepping_across_the_half_way_height_keeps_the_storey() -> None:
+    """Coming down a homes stair to its landing and stepping back and forth between the
+    landing (1.494 m, 0.001 m nearer the ground floor) and the tread above it: without
+    hysteresis every step flips the storey; with it (0.25 m) the agent stays on storey 1
+    until the tread below the landing (1.308 m, 0.373 m nearer the ground), then on 0 while
+    it steps back onto the landing; climbing again, storey 1 only on the tread above it."""
+    down = [2.802, 1.681, 1.494, 1.681, 1.494, 1.681, 1.494, 1.308, 1.494, 1.308, 1.121]
+    assert _storeys(down, HOMES, 1, hysteresis=False) == [1, 1, 0, 1, 0, 1, 0, 0, 0, 0, 0]
+    assert _storeys(down, HOMES, 1, hysteresis=True) == [1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0]
+    up = [1.121, 1.308, 1.494, 1.308, 1.494, 1.681, 1.494, 1.681, 1.868]
+    assert _storeys(up, HOMES, 0, hysteresis=True) == [0, 0, 0, 0, 0, 1, 1, 1, 1]
+
+
 def test_refine_floor_takes_the_level_farthest_from_the_entry() -> None:
     """A storey reached from the ground (entry 0) is guessed at 2.7 m: a level landing at
     2.22 m is taken first (within 0.5 m of the guess), the real floor at 3.15 m replaces it

@@ -229,6 +229,7 @@ def _run_one(index: int) -> dict[str, Any]:
     # Agents without a map (random walk) have nothing to draw beside the camera.
     recorder = _recorder(config, episode.episode_id) if hasattr(agent, "mapper") else None
     positions = [env.agent_state.position.tolist()]  # world (x, y, z), the start first
+    floors = [info["floor"]] if "floor" in info else None  # storeys walked (multi-floor)
     start = time.perf_counter()
     while True:
         action = agent.act(obs)
@@ -236,6 +237,8 @@ def _run_one(index: int) -> dict[str, Any]:
             recorder.add(obs["rgb"], agent, episode.object_category, info)
         obs, _, terminated, truncated, info = env.step(action)
         positions.append(env.agent_state.position.tolist())
+        if floors is not None:
+            floors = _walked(env, info, floors)
         if terminated or truncated:
             break
     if recorder is not None:  # a last frame showing the outcome
@@ -253,9 +256,45 @@ def _run_one(index: int) -> dict[str, Any]:
         steps_without_progress=steps_without_progress(positions, config.outcomes.stuck_radius_m),
     )
     record |= record_fields(facts, config.outcomes)
+    if floors is not None:
+        record |= floor_fields(episode, floors, int(info["floor"]))
     if isinstance(agent, NavAgent) and agent.config.verify.enabled:
         record["verdicts"] = [verdict_fields(v) for v in agent.state.verdicts]
     return record
+
+
+def _walked(env: ObjectNavEnv, info: Mapping[str, Any], floors: list[int]) -> list[int]:
+    """``floors`` with the env's storey appended when the agent stands on a storey's floor
+    other than the last one's (stairs and landings do not count: a landing is the lower
+    storey's in the env, so a look down the stairs from the landing is no change)."""
+    stack = env.floors
+    x_m, _, z_m = env.agent_state.position
+    if stack is None or stack.on_stairs(float(x_m), float(z_m)) or info["floor"] == floors[-1]:
+        return floors
+    return [*floors, int(info["floor"])]
+
+
+def floor_fields(episode: Any, floors: Sequence[int], end_floor: int) -> dict[str, Any]:
+    """The storeys of one episode in a multi-floor house, as ``episodes.jsonl`` entries.
+
+    ``start_floor`` / ``goal_floor`` / ``cross_floor`` come from the episode's info (absent
+    in an episode that does not name its floors), ``floors_walked`` is the sequence of storeys
+    whose floor the agent walked on (the start's first, one entry per change, stairs and
+    landings left out: ``[0, 1]`` climbed once) and ``end_floor`` the env's storey where the
+    episode ended, which the taxonomy's ``goal_on_another_floor`` compares with
+    ``goal_floor``.
+
+    Args:
+        episode: the :class:`~fsenav.sim.episodes.ObjectNavEpisode`.
+        floors: the storeys walked, in order.
+        end_floor: the env's ``floor`` at the end.
+    """
+    out: dict[str, Any] = {"floors_walked": list(floors), "end_floor": end_floor}
+    if episode.info.start_floor is not None and episode.info.goal_floor is not None:
+        out["start_floor"] = int(episode.info.start_floor)
+        out["goal_floor"] = int(episode.info.goal_floor)
+        out["cross_floor"] = bool(episode.info.cross_floor)
+    return out
 
 
 def verdict_fields(verdict: Verdict) -> dict[str, Any]:

@@ -13,9 +13,12 @@ changing the elevation; ``level_steps`` in a row: one may run along a tread) wit
 ``floor_search_m`` of that guess: then that level is its floor
 (a later level farther from the storey it came from replaces it: a landing may come first).
 The agent is on the storey whose floor is nearest its elevation, or on a new one when it is
-more than half ``storey_height_m`` beyond the highest (lowest) known floor. In the hand-built
-house (2.7 m storeys, a landing at 1.26 m) the change comes on the first tread above the
-landing (1.44 m) and, coming down, on the landing; in the homes world (storeys 2.68-3.18 m
+more than half ``storey_height_m`` beyond the highest (lowest) known floor; it leaves its
+storey for another known one only ``storey_hysteresis_m`` nearer that one's floor (more than a
+riser: an agent stepping to and fro across the half-way height keeps its storey). In the
+hand-built house (2.7 m storeys, a landing at 1.26 m) the change comes on the first tread
+above the landing (1.44 m) and, coming down, on the first tread below it (1.08 m: the landing
+is only 0.18 m nearer the ground floor); in the homes world (storeys 2.68-3.18 m
 apart, landings 1.3-2.2 m up) somewhere on the stairs, which is all the maps need: on the
 stairs the agent's map takes heights above its storey's floor (the camera higher by the
 agent's rise), the stairs are kept as elevations (so a refined floor changes nothing already
@@ -44,7 +47,7 @@ from numpy.typing import NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from fsenav.mapping.projection import FramePoints
+from fsenav.mapping.projection import CellBox, FramePoints
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,12 @@ class FloorConfig:
     storey_height_m: float = 2.7
     """The first guess of a storey's floor above (below) the one it is reached from, metres
     (the homes world's 2.5 m walls plus a 0.2 m slab)."""
+    storey_hysteresis_m: float = 0.25
+    """The agent leaves its storey for another known one only where its elevation is nearer
+    that storey's floor by at least this, metres: more than the tallest riser (0.196 m), so
+    stepping up and down one riser across the half-way height (a landing there, as in
+    homes houses whose landing is half a storey up) never flips the storey, each flip
+    dropping the goal and counting a visit."""
     floor_search_m: float = 0.5
     """A level step this close to the guess is on the storey's floor, metres."""
     level_tolerance_m: float = 0.02
@@ -79,6 +88,10 @@ class FloorConfig:
     max_foot_m: float = 0.4
     """A staircase's lowest seen cell is at most this far from the floor (two risers), metres
     (beds, seats and tables are higher)."""
+    stairs_context_m: float = 1.0
+    """Stairs are judged again only on the cells a frame updated (its vision box), each with
+    the cells this far around them (a flight crossing the box's edge keeps its foot and
+    treads beyond it), metres (:meth:`fsenav.agent.NavAgent._stairs_local`)."""
     min_cells: int = 20
     """Cells a staircase has at least (0.05 m2 at 5 cm)."""
     below_camera_margin_m: float = 0.05
@@ -88,6 +101,15 @@ class FloorConfig:
     max_storey_visits: int = 2
     """Stairs are offered as goals to a storey entered fewer times than this (up once and
     back once for a house of two storeys)."""
+    new_storey_after_steps: int = 100
+    """Steps on a storey after which seen stairs to a storey never entered are chosen before
+    the frontiers (a rule of their own, not the cost-utility score: a stairway's utility,
+    a whole storey, is not on the map), while the goal is not on the map. Without it stairs
+    are offered only once the storey has no frontier left, which in the homes world's
+    two-storey houses seldom comes within 500 steps; sooner, and a goal on the start's
+    storey is left before it is found. The value: cross-floor episodes of the two-storey
+    val split (``RESULTS.md``); a storey already entered is still offered only when
+    exhausted, so the agent does not go up and down."""
     stairs_exclusion_m: float = 0.3
     """A reached (or unreachable) stairway goal excludes the stair cells this close, metres
     (a tread and a bit: the next goal is the next treads up)."""
@@ -100,14 +122,32 @@ class FloorConfig:
     """Turns of the look round on a survey cell (12 x 30 deg: a full circle)."""
 
 
-def storey_at(elevation_m: float, floors_m: dict[int, float], config: FloorConfig) -> int:
-    """The storey at ``elevation_m`` given the known storeys' floors (see the module doc)."""
+def storey_at(
+    elevation_m: float,
+    floors_m: dict[int, float],
+    config: FloorConfig,
+    current: int | None = None,
+) -> int:
+    """The storey at ``elevation_m`` given the known storeys' floors (see the module doc).
+
+    Args:
+        elevation_m: the agent's elevation, metres.
+        floors_m: each known storey's floor, metres.
+        config: ``storey_height_m`` and ``storey_hysteresis_m``.
+        current: the storey the agent stands on (None: no hysteresis). It is left for
+            another known storey only when ``elevation_m`` is nearer that one's floor by at
+            least ``storey_hysteresis_m``.
+    """
     top, bottom = max(floors_m), min(floors_m)
     if elevation_m > floors_m[top] + 0.5 * config.storey_height_m:
         return top + 1
     if elevation_m < floors_m[bottom] - 0.5 * config.storey_height_m:
         return bottom - 1
-    return min(floors_m, key=lambda k: (abs(elevation_m - floors_m[k]), k))
+    nearest = min(floors_m, key=lambda k: (abs(elevation_m - floors_m[k]), k))
+    if current is None or current not in floors_m or nearest == current:
+        return nearest
+    margin_m = abs(elevation_m - floors_m[current]) - abs(elevation_m - floors_m[nearest])
+    return nearest if margin_m >= config.storey_hysteresis_m else current
 
 
 def refine_floor(
@@ -211,6 +251,15 @@ def stairs_cells(
     return out
 
 
+def seen_box(surface_m: NDArray[np.float32]) -> CellBox | None:
+    """The smallest box of cells holding every seen (finite) surface; None when none is."""
+    rows = np.flatnonzero(np.isfinite(surface_m).any(axis=1))
+    if len(rows) == 0:
+        return None
+    cols = np.flatnonzero(np.isfinite(surface_m[rows[0] : rows[-1] + 1]).any(axis=0))
+    return CellBox(int(rows[0]), int(cols[0]), int(rows[-1]) + 1, int(cols[-1]) + 1)
+
+
 def stairway_cells(
     surface_m: NDArray[np.float32],
     stairs: NDArray[np.int8],
@@ -240,6 +289,7 @@ def stairway_cells(
 __all__ = [
     "FloorConfig",
     "refine_floor",
+    "seen_box",
     "stairs_cells",
     "stairway_cells",
     "storey_at",

@@ -91,6 +91,17 @@ class CellBox:
         """Row and column slices that cut this box out of a full-grid array."""
         return slice(self.i0, self.i1), slice(self.j0, self.j1)
 
+    def union(self, other: CellBox | None) -> CellBox:
+        """The smallest box holding this one and ``other`` (this one when None)."""
+        if other is None:
+            return self
+        return CellBox(
+            min(self.i0, other.i0),
+            min(self.j0, other.j0),
+            max(self.i1, other.i1),
+            max(self.j1, other.j1),
+        )
+
 
 @dataclass(frozen=True, eq=False)
 class FramePoints:
