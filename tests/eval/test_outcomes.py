@@ -218,7 +218,8 @@ def test_old_records_are_classified_from_the_fields_they_have() -> None:
 
 def test_counts_and_shares() -> None:
     """Four episodes: one success, one false positive, two old timeouts (unknown); every class
-    is listed, in precedence order, and the shares sum to one."""
+    is listed, in precedence order (goal_on_another_floor only for records with floors), and
+    the shares sum to one."""
     records = [
         _old(True, 1.0, 0.0),
         {**_old(True, 0.0, 9.5), **record_fields(STOPPED)},
@@ -226,7 +227,7 @@ def test_counts_and_shares() -> None:
         _old(False, 0.0, 3.0),
     ]
     counts = outcome_counts(records)
-    assert list(counts) == [o.value for o in Outcome]
+    assert list(counts) == [o.value for o in Outcome if o is not Outcome.GOAL_ON_ANOTHER_FLOOR]
     assert counts == {
         "success": 1,
         "stop_near_goal": 0,

@@ -3,7 +3,8 @@
 Component figures come from each component's own benchmark (medians over synthetic inputs at
 the agent's processing sizes: 160x120 processed frames, a 480x480 local map, 16 categories).
 ``agent_steps_per_s`` times complete :meth:`NavAgent.act` calls with ground-truth
-semantics on committed val episodes at Habitat's 640x480, rendering excluded.
+semantics on committed val episodes at Habitat's 640x480, rendering excluded (with
+``elevation`` and a multi-storey dataset: the floor-aware agent's storeys and stairs too).
 """
 
 from __future__ import annotations
@@ -34,11 +35,15 @@ class AgentBenchConfig:
     max_steps: int = 150
     """Steps per episode at most."""
     dataset_dir: Path = DEFAULT_DATASET
-    """Dataset holding the val split."""
+    """Dataset holding the val split (``data/objectnav-homes-2floors``: two-storey houses)."""
+    elevation: bool = False
+    """Give the agent the ``elevation`` observation, so that it follows storeys and maps
+    stairs (the env's ``elevation_sensor``)."""
 
 
 def _agent_step_times(config: AgentBenchConfig) -> list[float]:
-    env = ObjectNavEnv.from_dataset(config.dataset_dir, "val", EnvConfig(semantic_sensor=True))
+    env_config = EnvConfig(semantic_sensor=True, elevation_sensor=config.elevation)
+    env = ObjectNavEnv.from_dataset(config.dataset_dir, "val", env_config)
     agent = NavAgent(NearestFrontierSelector(), GroundTruthSegmenter())
     times: list[float] = []
     for index in range(config.episodes):

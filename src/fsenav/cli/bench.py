@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from fsenav.bench.agent_bench import AgentBenchConfig
@@ -42,6 +43,10 @@ def register(sub: SubParsers) -> None:
     sim.set_defaults(func=_bench_sim)
     agent = targets.add_parser("agent", help="mapper, frontiers, planner, whole act() calls")
     add_field(agent, "--episodes", AgentBenchConfig, "episodes", type=positive_int)
+    add_field(agent, "--dataset-dir", AgentBenchConfig, "dataset_dir", type=Path)
+    add_field(
+        agent, "--elevation", AgentBenchConfig, "elevation", action=argparse.BooleanOptionalAction
+    )
     agent.add_argument("--json", action="store_true", help="print one JSON object")
     agent.set_defaults(func=_bench_agent)
     seg = targets.add_parser("seg", help="learned segmenter inference per frame")
@@ -165,7 +170,12 @@ def _bench_sim(args: argparse.Namespace) -> int:
 def _bench_agent(args: argparse.Namespace) -> int:
     from fsenav.bench.agent_bench import run_agent_benchmark
 
-    _print(run_agent_benchmark(AgentBenchConfig(episodes=args.episodes)), args.json)
+    config = AgentBenchConfig(
+        episodes=args.episodes, dataset_dir=args.dataset_dir, elevation=args.elevation
+    )
+    if not (config.dataset_dir / "val").is_dir():
+        raise FsenavError(f"--dataset-dir {config.dataset_dir}: no val split there")
+    _print(run_agent_benchmark(config), args.json)
     return 0
 
 

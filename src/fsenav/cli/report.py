@@ -20,7 +20,12 @@ def register(sub: SubParsers) -> None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from fsenav.eval.report import comparison_table, outcome_table, verification_table
+    from fsenav.eval.report import (
+        comparison_table,
+        floor_table,
+        outcome_table,
+        verification_table,
+    )
     from fsenav.eval.runner import read_run_outcomes
     from fsenav.io.atomic import write_text_atomic
 
@@ -36,9 +41,12 @@ def _report(args: argparse.Namespace) -> int:
         except json.JSONDecodeError as exc:
             raise FsenavError(f"{path}: malformed summary ({exc.msg})") from None
     table = comparison_table(summaries)
+    named = {str(r): s for r, s in zip(args.runs, summaries, strict=True)}
+    floors = floor_table(named)
+    if floors:  # multi-floor runs: same- and cross-floor episodes apart
+        table += "\n" + floors
     table += "\n" + outcome_table({str(r): read_run_outcomes(r) for r in args.runs}, "run")
     if any("verification" in s for s in summaries):
-        named = {str(r): s for r, s in zip(args.runs, summaries, strict=True)}
         table += "\n" + verification_table(named, "run")
     if args.out is not None:
         write_text_atomic(args.out, table)

@@ -9,27 +9,32 @@ episode gets exactly one :class:`Outcome`, decided by :func:`classify_outcome` f
 2. ``stop_near_goal``: STOP called, not a success, and the geodesic distance to the nearest goal
    view point (DTG) at most :attr:`OutcomeConfig.near_goal_m` (1 m): the agent found a true goal
    but stopped short of a view point.
-3. ``false_positive_stop``: STOP called farther than ``near_goal_m`` from every goal: the agent
+3. ``goal_on_another_floor``: in a multi-floor house, not a success nor a STOP near the goal,
+   and the agent ended on another storey than the goal's (``end_floor != goal_floor``; the
+   goal's storey is that of the object nearest the start, :attr:`EpisodeFacts.goal_floor`):
+   whatever else went wrong, it did not reach the goal's storey (the paper's second failure
+   cause on HM3D, section V.B; a timeout or a false STOP, stuck included).
+4. ``false_positive_stop``: STOP called farther than ``near_goal_m`` from every goal: the agent
    stopped at something it took for the goal (with a learned segmenter, mostly a look-alike).
-4. ``stuck``: the step limit was reached and the agent had not left a disk of
+5. ``stuck``: the step limit was reached and the agent had not left a disk of
    :attr:`OutcomeConfig.stuck_radius_m` around its final position for the last
    :attr:`OutcomeConfig.stuck_steps` steps or more (:func:`steps_without_progress`): a motion or
    planning failure, whatever the agent had seen.
-5. ``timeout_goal_seen``: the step limit was reached and the goal category had been on the
+6. ``timeout_goal_seen``: the step limit was reached and the goal category had been on the
    agent's map at some step (it headed for it but never called STOP). "On the map" is what the
    agent believed: with a learned segmenter the cells may be a false detection.
-6. ``timeout_goal_never_seen``: the step limit was reached and the goal category was never on
+7. ``timeout_goal_never_seen``: the step limit was reached and the goal category was never on
    the agent's map: an exploration (or perception) failure.
-7. ``timeout_no_map``: the step limit was reached by an agent that keeps no map (random walk),
+8. ``timeout_no_map``: the step limit was reached by an agent that keeps no map (random walk),
    for which "seen on the map" does not apply.
 
 ``unknown`` is not a rule of :func:`classify_outcome`: it is what :func:`record_outcome` gives a
 timed-out episode recorded before these facts were written (an older ``episodes.jsonl``), whose
 seen/stuck facts are missing.
 
-"Goal on another floor" is not a class: every house of the simulator has one floor, so no
-episode can end that way and the class could not be detected; it belongs here once multi-floor
-houses exist.
+``goal_on_another_floor`` needs the episode's floors (the runner writes them for a house of
+several storeys); counts and tables list it only where a record names them, so those of
+single-floor runs are as before the class existed.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ class Outcome(StrEnum):
 
     SUCCESS = "success"
     STOP_NEAR_GOAL = "stop_near_goal"
+    GOAL_ON_ANOTHER_FLOOR = "goal_on_another_floor"
     FALSE_POSITIVE_STOP = "false_positive_stop"
     STUCK = "stuck"
     TIMEOUT_GOAL_SEEN = "timeout_goal_seen"
@@ -98,6 +104,10 @@ class EpisodeFacts:
         steps_without_progress: trailing steps during which the agent stayed within
             :attr:`OutcomeConfig.stuck_radius_m` of its final position
             (:func:`steps_without_progress`).
+        goal_floor: in a multi-floor house, the storey of the goal object nearest the start
+            (the episode's ``info.goal_floor``); None elsewhere.
+        end_floor: in a multi-floor house, the storey the agent ended on (the env's
+            ``floor``); None elsewhere.
     """
 
     called_stop: bool
@@ -107,6 +117,8 @@ class EpisodeFacts:
     max_steps: int
     goal_seen_on_map: bool | None
     steps_without_progress: int
+    goal_floor: int | None = None
+    end_floor: int | None = None
 
     def __post_init__(self) -> None:
         if self.success and not self.called_stop:
@@ -120,15 +132,24 @@ class EpisodeFacts:
             raise ValueError(f"distance_to_goal_m must be >= 0, got {self.distance_to_goal_m}")
         if not 0 <= self.steps_without_progress <= self.steps:
             raise ValueError("steps_without_progress must lie in [0, steps]")
+        if (self.goal_floor is None) != (self.end_floor is None):
+            raise ValueError("goal_floor and end_floor are given together or not at all")
+
+    @property
+    def on_another_floor(self) -> bool:
+        """Whether the agent ended on another storey than the goal's (False without floors)."""
+        return self.goal_floor is not None and self.goal_floor != self.end_floor
 
 
 def classify_outcome(facts: EpisodeFacts, config: OutcomeConfig = OutcomeConfig()) -> Outcome:
     """The one :class:`Outcome` of an episode, by the precedence of the module docstring."""
     if facts.success:
         return Outcome.SUCCESS
+    if facts.called_stop and facts.distance_to_goal_m <= config.near_goal_m:
+        return Outcome.STOP_NEAR_GOAL
+    if facts.on_another_floor:
+        return Outcome.GOAL_ON_ANOTHER_FLOOR
     if facts.called_stop:
-        if facts.distance_to_goal_m <= config.near_goal_m:
-            return Outcome.STOP_NEAR_GOAL
         return Outcome.FALSE_POSITIVE_STOP
     if facts.steps_without_progress >= config.stuck_steps:
         return Outcome.STUCK
@@ -175,15 +196,16 @@ OUTCOME_KEY = "outcome"
 
 
 def record_fields(facts: EpisodeFacts, config: OutcomeConfig = OutcomeConfig()) -> dict[str, Any]:
-    """The fields the runner adds to an episode's record: its outcome and the new facts."""
-    return {
-        OUTCOME_KEY: classify_outcome(facts, config).value,
-        FACTS_KEY: {
-            "max_steps": facts.max_steps,
-            "goal_seen_on_map": facts.goal_seen_on_map,
-            "steps_without_progress": facts.steps_without_progress,
-        },
+    """The fields the runner adds to an episode's record: its outcome and the new facts
+    (the floors only where the episode has them)."""
+    new: dict[str, Any] = {
+        "max_steps": facts.max_steps,
+        "goal_seen_on_map": facts.goal_seen_on_map,
+        "steps_without_progress": facts.steps_without_progress,
     }
+    if facts.goal_floor is not None:
+        new |= {"goal_floor": facts.goal_floor, "end_floor": facts.end_floor}
+    return {OUTCOME_KEY: classify_outcome(facts, config).value, FACTS_KEY: new}
 
 
 def record_outcome(record: Mapping[str, Any]) -> Outcome:
@@ -208,10 +230,15 @@ def record_outcome(record: Mapping[str, Any]) -> Outcome:
 
 
 def outcome_counts(records: Sequence[Mapping[str, Any]]) -> dict[str, int]:
-    """Episodes per :class:`Outcome` (every class present, in precedence order)."""
-    counts = {outcome.value: 0 for outcome in Outcome}
-    for record in records:
-        counts[record_outcome(record).value] += 1
+    """Episodes per :class:`Outcome`, in precedence order: every class, but
+    ``goal_on_another_floor`` only where a record names its floors (or has that outcome)."""
+    outcomes = [record_outcome(record) for record in records]
+    floors = Outcome.GOAL_ON_ANOTHER_FLOOR in outcomes or any(
+        "goal_floor" in record.get(FACTS_KEY, {}) for record in records
+    )
+    counts = {o.value: 0 for o in Outcome if floors or o is not Outcome.GOAL_ON_ANOTHER_FLOOR}
+    for outcome in outcomes:
+        counts[outcome.value] += 1
     return counts
 
 

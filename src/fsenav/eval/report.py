@@ -114,7 +114,7 @@ def _shared_numeric_keys(records: Sequence[Mapping[str, Any]]) -> set[str]:
     keys |= {k for k, v in records[0].items() if isinstance(v, bool)}
     for r in records[1:]:
         keys &= {k for k, v in r.items() if isinstance(v, int | float | bool)}
-    return keys - {"episode_id", "seed"}
+    return keys - {"episode_id", "seed", "start_floor", "goal_floor", "end_floor"}  # ids
 
 
 def summarize_by(records: Sequence[Mapping[str, Any]], key: str) -> dict[str, dict[str, Any]]:
@@ -123,6 +123,26 @@ def summarize_by(records: Sequence[Mapping[str, Any]], key: str) -> dict[str, di
     for r in records:
         groups.setdefault(str(r[key]), []).append(r)
     return {name: summarize(groups[name]) for name in sorted(groups)}
+
+
+FLOOR_GROUPS: tuple[str, str] = ("same_floor", "cross_floor")
+"""The episode groups of :func:`summarize_by_floor`: goal on the start's storey or not."""
+
+
+def summarize_by_floor(records: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]] | None:
+    """:func:`summarize` of the same-floor and of the cross-floor episodes (the records'
+    ``cross_floor``, which the runner writes for a multi-floor house), each group present
+    only when it has episodes; None when no record says ``cross_floor`` (a single-floor run).
+
+    Records without ``cross_floor`` in a run where others have it are left out of both.
+    """
+    groups: dict[str, list[Mapping[str, Any]]] = {name: [] for name in FLOOR_GROUPS}
+    for r in records:
+        if "cross_floor" in r:
+            groups[FLOOR_GROUPS[int(bool(r["cross_floor"]))]].append(r)
+    if not any(groups.values()):
+        return None
+    return {name: summarize(group) for name, group in groups.items() if group}
 
 
 def _cell(summary: Mapping[str, Any], key: str, digits: int) -> str:
@@ -165,14 +185,20 @@ def outcome_table(rows: Mapping[str, Mapping[str, int]], first_column: str = "me
 
     Returns:
         Columns: the name, the episodes, then each class of
-        :class:`fsenav.eval.outcomes.Outcome` in precedence order as ``count (percent)``.
+        :class:`fsenav.eval.outcomes.Outcome` in precedence order as ``count (percent)``
+        (``goal_on_another_floor`` only when a row has it: a multi-floor run).
     """
-    header = [first_column, "episodes", *(o.value for o in Outcome)]
+    shown = [
+        o
+        for o in Outcome
+        if o is not Outcome.GOAL_ON_ANOTHER_FLOOR or any(o.value in c for c in rows.values())
+    ]
+    header = [first_column, "episodes", *(o.value for o in shown)]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for name, counts in rows.items():
         total = sum(counts.values())
         cells = [name, str(total)]
-        for outcome in Outcome:
+        for outcome in shown:
             n = counts.get(outcome.value, 0)
             cells.append(f"{n} ({100.0 * n / total:.1f}%)" if total else "0")
         lines.append("| " + " | ".join(cells) + " |")
@@ -239,6 +265,19 @@ def run_settings(summary: Mapping[str, Any]) -> str:
     if config.get("checkpoint"):
         parts.append(f"`{Path(str(config['checkpoint'])).name}`")
     return ", ".join(parts)
+
+
+def floor_table(summaries: Mapping[str, Mapping[str, Any]], first_column: str = "run") -> str:
+    """SR, SPL, SoftSPL and DTG of each run's same- and cross-floor episodes, one row per run
+    and group (``summary["by_floor"]``, :func:`summarize_by_floor`); empty when no run has
+    them."""
+    rows = {
+        f"{name} ({group.replace('_', '-')})": s["by_floor"][group]
+        for name, s in summaries.items()
+        for group in FLOOR_GROUPS
+        if group in (s.get("by_floor") or {})
+    }
+    return markdown_table(rows, first_column) if rows else ""
 
 
 def comparison_table(summaries: Sequence[Mapping[str, Any]]) -> str:

@@ -52,10 +52,12 @@ from fsenav.eval.outcomes import (
     verification_summary,
 )
 from fsenav.eval.report import (
+    floor_table,
     markdown_table,
     outcome_table,
     summarize,
     summarize_by,
+    summarize_by_floor,
     verification_table,
 )
 from fsenav.io.atomic import write_json_atomic, write_text_atomic
@@ -245,6 +247,7 @@ def _run_one(index: int) -> dict[str, Any]:
         recorder.add(obs["rgb"], agent, episode.object_category, info)
         recorder.close(info)
     record = _record(episode, info, terminated, time.perf_counter() - start, env.config)
+    goal_floor = episode.info.goal_floor if floors is not None else None
     facts = EpisodeFacts(
         called_stop=bool(terminated),
         success=bool(info["success"]),
@@ -254,6 +257,8 @@ def _run_one(index: int) -> dict[str, Any]:
         # An agent without a map (random walk): "seen on the map" does not apply.
         goal_seen_on_map=agent.goal_category_seen if isinstance(agent, NavAgent) else None,
         steps_without_progress=steps_without_progress(positions, config.outcomes.stuck_radius_m),
+        goal_floor=goal_floor,
+        end_floor=int(info["floor"]) if goal_floor is not None else None,
     )
     record |= record_fields(facts, config.outcomes)
     if floors is not None:
@@ -468,6 +473,9 @@ def write_summary(
     summary["split"] = split
     summary["seg"] = config.seg if config.method != "random-walk" else "-"  # it sees no pixels
     summary["per_category"] = summarize_by(records, "object_category")
+    by_floor = summarize_by_floor(records)
+    if by_floor is not None:
+        summary["by_floor"] = by_floor
     summary.update(failure_counts(records))
     summary["outcomes"] = outcome_summary(records)
     verification = verification_summary(records)
@@ -495,6 +503,10 @@ def write_summary(
         "(`fsenav.eval.outcomes`).\n"
     )
     text = title + table + "\n## Per category\n\n" + per_cat + "\n## Outcomes\n\n" + outcomes
+    if by_floor is not None:
+        text += "\n## Same- and cross-floor episodes\n\n" + floor_table(
+            {config.method: summary}, "method"
+        )
     if verification is not None:
         text += "\n## Verification before STOP\n\n" + verification_table({config.method: summary})
     write_text_atomic(config.out_dir / TABLE_FILE, text + note)
