@@ -24,3 +24,34 @@ def test_cli_floors_outside_homes_is_a_one_line_error(
 def test_floors_default_spelled_once() -> None:
     """The CLI's ``--floors`` default is :attr:`HouseConfig.floors`'s."""
     assert HouseConfig().floors == DEFAULT_FLOORS
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["view", "--house-seed", "3", "--floors", "2"],
+        ["headroom", "--floors", "2"],
+        ["train", "--method", "fse", "--floors", "2"],
+        ["train", "--method", "fse", "--floors", "4", "--world", "homes"],
+    ],
+)
+def test_view_headroom_and_train_check_floors_before_building(
+    args: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Two storeys in the default world, or four anywhere: exit 2 and one line, before any
+    house is built or anything written."""
+    assert main([*args, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert ("homes world only" in err or "1, 2 or 3" in err) and "\n" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_train_on_the_map_level_world_refuses_several_storeys(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The map-level world draws one storey's top-down layers: --floors 2 --sim map is a
+    one-line error naming --sim render."""
+    args = ["train", "--method", "fse", "--floors", "2", "--world", "homes", "--sim", "map"]
+    assert main([*args, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--sim render" in err and "\n" not in err

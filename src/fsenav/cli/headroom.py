@@ -13,6 +13,7 @@ from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
     add_field,
+    add_floors_argument,
     add_world_argument,
     config_default,
     param_default,
@@ -39,6 +40,7 @@ def register(sub: SubParsers) -> None:
         "--episodes-per-house", type=positive_int, default=6, help="episodes per house"
     )
     add_world_argument(parser, default=config_default(EpisodeSourceConfig, "world"))
+    add_floors_argument(parser)
     add_field(parser, "--house-block", EpisodeSourceConfig, "seed", type=int)
     add_field(
         parser, "--method", GlobalEnvConfig, "method", choices=("fse", "semexp"),
@@ -94,12 +96,13 @@ def _headroom(args: argparse.Namespace) -> int:
         load_policy(args.checkpoint, methods)  # fail early, one line
         if "policy" not in choosers:
             choosers = (*choosers, "policy")
-    world_config(args.world)  # an unknown world fails before any house is built
+    world_config(args.world, args.floors)  # a bad world or floors fails before any house
     source = EpisodeSourceConfig(
         split=args.split,
         num_scenes=args.houses,
         episodes_per_scene=args.episodes_per_house,
         world=args.world,
+        floors=args.floors,
         seed=args.house_block,
     )
     if args.split in FORBIDDEN_SPLITS:
@@ -119,6 +122,7 @@ def _headroom(args: argparse.Namespace) -> int:
         doc = {
             "split": args.split,
             "world": args.world,
+            **({"floors": args.floors} if args.floors != 1 else {}),
             "method": args.method,
             "houses": args.houses,
             "episodes_per_house": args.episodes_per_house,

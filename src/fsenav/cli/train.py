@@ -11,6 +11,7 @@ from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
     add_field,
+    add_floors_argument,
     add_world_argument,
     config_default,
     positive_int,
@@ -21,6 +22,7 @@ from fsenav.rl.global_env import EnvPreset, EpisodeSourceConfig, GlobalEnvConfig
 from fsenav.rl.imitation import ImitationConfig
 from fsenav.rl.map_env import check_sim
 from fsenav.rl.train import TrainConfig
+from fsenav.sim.houses import world_config
 
 PRESETS: tuple[EnvPreset, ...] = ("paper", "cpu", "debug")
 
@@ -59,6 +61,7 @@ def register(sub: SubParsers) -> None:
     )
     world = config_default(EpisodeSourceConfig, "world")
     add_world_argument(parser, "house generator when there is no --dataset-dir", world)
+    add_floors_argument(parser)
     add_field(
         parser, "--imitation", ImitationConfig, "decisions", type=int, metavar="N",
         help="fresh runs: first clone N oracle frontier decisions, then PPO (0: pure PPO)",
@@ -109,7 +112,13 @@ def _train(args: argparse.Namespace) -> int:
             f"--imitation-temperature must be >= 0 metres, got {args.imitation_temperature}"
         )
 
-    check_sim(args.sim)
+    sim = check_sim(args.sim)
+    world_config(args.world, args.floors)  # a bad world or floors fails before any house
+    if args.floors != 1 and sim == "map":
+        raise FsenavError(
+            f"--floors {args.floors}: the map-level world (--sim map) draws one storey's "
+            "top-down layers; use --sim render for multi-storey houses"
+        )
     default = GlobalEnvConfig.preset(args.preset, args.method).episodes
     episodes = replace(
         default,
@@ -117,6 +126,7 @@ def _train(args: argparse.Namespace) -> int:
         split=args.split,
         num_scenes=args.houses if args.houses is not None else default.num_scenes,
         world=args.world,
+        floors=args.floors,
     )
     config = TrainConfig.from_preset(
         args.method,

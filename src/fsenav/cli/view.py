@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
     SubParsers,
+    add_floors_argument,
     add_world_argument,
     camera_size_text,
     config_default,
@@ -44,6 +45,7 @@ def register(sub: SubParsers) -> None:
         "--dataset-dir", type=Path, help="dataset folder written by `fsenav dataset generate`"
     )
     add_world_argument(parser, "house generator of --house-seed")
+    add_floors_argument(parser)
     parser.add_argument("--split", default="val", help="split of --dataset-dir")
     parser.add_argument("--episode", type=int, default=0, help="episode index within the split")
     camera = config_default(RendererConfig, "camera")
@@ -56,11 +58,12 @@ def register(sub: SubParsers) -> None:
 
 def _view(args: argparse.Namespace) -> int:
     from fsenav.sim.episodes import DatasetSceneLoader, load_split
+    from fsenav.sim.floors import FloorStack
     from fsenav.sim.gltf_io import load_scene
     from fsenav.sim.houses import generate_house, world_config
     from fsenav.sim.navigability import NavGrid
 
-    world = world_config(args.world)  # an unknown world fails before anything is built
+    world = world_config(args.world, args.floors)  # a bad world or floors fails at once
     episode: ObjectNavEpisode | None = None
     if args.dataset_dir is not None:
         episodes = load_split(args.dataset_dir, args.split)
@@ -74,16 +77,21 @@ def _view(args: argparse.Namespace) -> int:
         scene = load_scene(args.scene)
     else:
         scene = generate_house(args.house_seed, world)
-    grid = NavGrid.from_scene(scene)
+    levels = FloorStack.from_scene(scene).levels if scene.num_floors > 1 else None
+    grid = levels[0] if levels is not None else NavGrid.from_scene(scene)
     written = [
-        _write_map(scene, grid, episode, args.out),
+        _write_map(scene, levels or (grid,), episode, args.out),
         _write_frames(scene, grid, episode, args),
     ]
     print(json.dumps({"scene": scene.scene_id, "written": [str(p) for p in written]}))
     return 0
 
 
-def _write_map(scene: Scene, grid: NavGrid, episode: ObjectNavEpisode | None, out: Path) -> Path:
+def _write_map(
+    scene: Scene, grids: tuple[NavGrid, ...], episode: ObjectNavEpisode | None, out: Path
+) -> Path:
+    """``house_map.png``: the house from above (a panel per storey), its navigable cells
+    tinted (each storey's ``grids``), the episode's start and goals."""
     from fsenav.viz.house_map import EpisodeOverlay, NavigableOverlay, draw_house_map
 
     overlay = None
@@ -93,7 +101,7 @@ def _write_map(scene: Scene, grid: NavGrid, episode: ObjectNavEpisode | None, ou
             f"geodesic {episode.info.geodesic_distance:.1f} m"
         )
         overlay = EpisodeOverlay.of(episode, label)
-    nav = NavigableOverlay.of(grid)
+    nav = [NavigableOverlay.of(g) for g in grids]
     path = out / "house_map.png"
     draw_house_map(scene, path, episode=overlay, navigable=nav)
     return path

@@ -73,6 +73,9 @@ class EpisodeSourceConfig:
     world: str = "default"
     """House generator (:data:`fsenav.sim.houses.WORLDS`) when generating; a dataset folder's
     manifest names its own."""
+    floors: int = 1
+    """Storeys of each generated house (1-3; more than one: the homes world only,
+    :func:`fsenav.sim.houses.world_config`); a dataset folder's houses have their own."""
 
 
 @dataclass(frozen=True)
@@ -156,15 +159,19 @@ class GlobalEnvConfig:
 class _HouseLoader:
     """``scene_id -> Scene`` regenerating procedural houses from their seeds (picklable)."""
 
-    def __init__(self, seeds_by_name: dict[str, int], world: str = "default") -> None:
+    def __init__(
+        self, seeds_by_name: dict[str, int], world: str = "default", floors: int = 1
+    ) -> None:
         self.seeds_by_name = seeds_by_name
         self.world = world
+        self.floors = floors
 
     def __call__(self, scene_id: str) -> Scene:
         name = scene_name_of(scene_id)
         if name not in self.seeds_by_name:
             raise UnknownSceneError(f"scene {name!r} is not one of the generated training houses")
-        return generate_house(self.seeds_by_name[name], world_config(self.world), scene_id=name)
+        config = world_config(self.world, self.floors)
+        return generate_house(self.seeds_by_name[name], config, scene_id=name)
 
 
 def load_training_episodes(
@@ -192,7 +199,7 @@ def load_training_episodes(
 def _generate_episodes(
     source: EpisodeSourceConfig,
 ) -> tuple[list[ObjectNavEpisode], Callable[[str], Scene]]:
-    house_config = world_config(source.world)
+    house_config = world_config(source.world, source.floors)
     seeds: dict[str, int] = {}
     episodes: list[ObjectNavEpisode] = []
     for house_seed in ep.scene_seeds(source.split, source.num_scenes, source.seed):
@@ -202,7 +209,7 @@ def _generate_episodes(
         found, _ = generate_scene_episodes(scene, source.episodes_per_scene, rng)
         episodes += found
         seeds[name] = house_seed
-    return episodes, _HouseLoader(seeds, source.world)
+    return episodes, _HouseLoader(seeds, source.world, source.floors)
 
 
 # --------------------------------------------------------------------------- the env
