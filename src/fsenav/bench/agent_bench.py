@@ -5,6 +5,9 @@ the agent's processing sizes: 160x120 processed frames, a 480x480 local map, 16 
 ``agent_steps_per_s`` times complete :meth:`NavAgent.act` calls with ground-truth
 semantics on committed val episodes at Habitat's 640x480, rendering excluded (with
 ``elevation`` and a multi-storey dataset: the floor-aware agent's storeys and stairs too).
+``agent_step_cpu_ms`` is the median CPU time of the process per call: on a machine whose
+cores are busy with other work the wall-clock figures include the waits for a core, the CPU
+time much less so.
 """
 
 from __future__ import annotations
@@ -41,23 +44,26 @@ class AgentBenchConfig:
     stairs (the env's ``elevation_sensor``)."""
 
 
-def _agent_step_times(config: AgentBenchConfig) -> list[float]:
+def _agent_step_times(config: AgentBenchConfig) -> tuple[list[float], list[float]]:
+    """Wall and CPU seconds of each ``act()`` call (CPU: the process's, all threads)."""
     env_config = EnvConfig(semantic_sensor=True, elevation_sensor=config.elevation)
     env = ObjectNavEnv.from_dataset(config.dataset_dir, "val", env_config)
     agent = NavAgent(NearestFrontierSelector(), GroundTruthSegmenter())
     times: list[float] = []
+    cpu: list[float] = []
     for index in range(config.episodes):
         obs, _ = env.reset(options={"episode_index": index * 20})
         agent.reset(seed=index)
         for _ in range(config.max_steps):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             action = agent.act(obs)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             obs, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 break
     env.close()
-    return times
+    return times, cpu
 
 
 def run_agent_benchmark(config: AgentBenchConfig = AgentBenchConfig()) -> dict[str, Any]:
@@ -65,7 +71,7 @@ def run_agent_benchmark(config: AgentBenchConfig = AgentBenchConfig()) -> dict[s
     mapper = benchmark_mapper()
     frontier = benchmark_frontier()
     planner = benchmark_planner()
-    times = _agent_step_times(config)
+    times, cpu = _agent_step_times(config)
     median = statistics.median(times)
     return {
         "mapper_ms": mapper["mapper_ms"],
@@ -74,5 +80,6 @@ def run_agent_benchmark(config: AgentBenchConfig = AgentBenchConfig()) -> dict[s
         "agent_step_ms": 1e3 * median,
         "agent_step_p90_ms": 1e3 * sorted(times)[int(0.9 * (len(times) - 1))],
         "agent_steps_per_s": 1.0 / median,
+        "agent_step_cpu_ms": 1e3 * statistics.median(cpu),
         "agent_steps_timed": len(times),
     }

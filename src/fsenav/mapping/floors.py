@@ -193,14 +193,18 @@ def surface_heights(
     i, j = cell_ij[0][use], cell_ij[1][use]
     flat = i * surface_m.shape[1] + j
     heights = points.height_m[use].astype(np.float32)
-    best = np.full(surface_m.size, -np.inf, np.float32)
-    low = np.full(surface_m.size, np.inf, np.float32)
-    np.maximum.at(best, flat, heights)
-    np.minimum.at(low, flat, heights)
-    hit = np.unique(flat)
+    if len(flat) == 0:
+        return
+    # the frame's points sorted by cell, then height: each cell's run starts at its lowest
+    # point and ends at its highest (no full-grid scratch arrays: the frame hits few cells)
+    order = np.lexsort((heights, flat))
+    flat, heights = flat[order], heights[order]
+    first = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
+    last = np.r_[first[1:], len(flat)] - 1
+    hit, low, best = flat[first], heights[first], heights[last]
     view = surface_m.reshape(-1)
-    view[hit] = np.fmax(view[hit], best[hit])
-    tall.reshape(-1)[hit] |= best[hit] - low[hit] > config.max_riser_m
+    view[hit] = np.fmax(view[hit], best)
+    tall.reshape(-1)[hit] |= best - low > config.max_riser_m
 
 
 def stairs_cells(
