@@ -176,3 +176,70 @@ def test_surface_heights_keep_the_top_below_the_camera_and_mark_faces() -> None:
     )  # fmt: skip
     surface_heights(low, 0.88, np.ones(1, bool), (ij[0][2:3], ij[1][2:3]), surface, tall, CONFIG)
     assert surface[0, 1] == pytest.approx(0.35)
+
+
+def _stairs_by_loops(surface_m: np.ndarray, tall: np.ndarray, config: FloorConfig) -> np.ndarray:
+    """stairs_cells written as plain loops: flood fill over off-floor cells, then the rules."""
+    height, width = surface_m.shape
+    known = np.isfinite(surface_m)
+    off = known & ~tall & (np.abs(np.where(known, surface_m, 0.0)) > config.floor_tolerance_m)
+    out = np.zeros((height, width), np.int8)
+    seen = np.zeros((height, width), bool)
+
+    def linked(a: tuple[int, int], b: tuple[int, int], gap: tuple[int, int] | None) -> bool:
+        if not (0 <= b[0] < height and 0 <= b[1] < width and off[b]):
+            return False
+        if gap is not None and known[gap]:
+            return False
+        return abs(float(surface_m[a]) - float(surface_m[b])) <= config.max_riser_m
+
+    for start in zip(*np.nonzero(off), strict=True):
+        if seen[start]:
+            continue
+        component, todo = [], [start]
+        seen[start] = True
+        while todo:
+            i, j = todo.pop()
+            component.append((i, j))
+            steps = [((0, 1), None), ((1, 0), None), ((0, 2), (0, 1)), ((2, 0), (1, 0))]
+            for (di, dj), gap in steps:
+                for sgn in (1, -1):
+                    b = (i + sgn * di, j + sgn * dj)
+                    g = None if gap is None else (i + sgn * gap[0], j + sgn * gap[1])
+                    if (g is None or (0 <= g[0] < height and 0 <= g[1] < width)) and linked(
+                        (i, j), b, g
+                    ):
+                        if not seen[b]:
+                            seen[b] = True
+                            todo.append(b)
+        values = [float(surface_m[c]) for c in component]
+        lo, hi = min(values), max(values)
+        sign = 0
+        if len(component) >= config.min_cells:
+            if 0 < lo <= config.max_foot_m and hi >= config.min_rise_m:
+                sign = 1
+            elif -config.max_foot_m <= hi < 0 and lo <= -config.min_rise_m:
+                sign = -1
+        for c in component:
+            out[c] = sign
+    return out
+
+
+def test_stairs_cells_agrees_with_plain_loops_on_random_grids() -> None:
+    """On 60 random grids of treads, floor, unseen and tall cells (up to 30 x 30, noisy
+    heights, 1-8 cells a staircase at least), the vectorised stairs_cells labels every cell
+    as the flood fill does, and at least a third of the grids hold stairs."""
+    rng = np.random.default_rng(7)
+    levels = [np.nan, 0.0, 0.05, 0.18, 0.36, 0.54, 0.72, -0.18, -0.36, -0.54, -0.72, 0.9]
+    share = [0.2, 0.3, 0.05, 0.07, 0.07, 0.07, 0.07, 0.04, 0.04, 0.04, 0.04, 0.01]
+    with_stairs = 0
+    for _ in range(60):
+        height, width = (int(v) for v in rng.integers(1, 31, 2))
+        h = rng.choice(levels, size=(height, width), p=share).astype(np.float32)
+        h += (rng.normal(0, 0.02, h.shape) * (rng.random(h.shape) < 0.5)).astype(np.float32)
+        tall = rng.random(h.shape) < 0.05
+        config = FloorConfig(min_cells=int(rng.integers(1, 9)))
+        expected = _stairs_by_loops(h, tall, config)
+        assert np.array_equal(stairs_cells(h, tall, config), expected)
+        with_stairs += bool(expected.any())
+    assert with_stairs >= 20

@@ -221,28 +221,28 @@ def stairs_cells(
     h = np.where(known, surface_m, 0.0)
     off = known & (np.abs(h) > config.floor_tolerance_m) & ~tall
     out = np.zeros(surface_m.shape, np.int8)
-    n = int(off.sum())
+    cells = np.flatnonzero(off)  # row-major: the off-floor cells are few, pairs found on them
+    n = len(cells)
     if n == 0:
         return out
-    idx = np.full(surface_m.shape, -1, np.int64)
-    idx[off] = np.arange(n)
+    height, width = surface_m.shape
+    ci, cj = np.divmod(cells, width)
+    values = h.reshape(-1)[cells]
     rows, cols = [], []
-    pairs = (
-        (np.s_[:, :-1], np.s_[:, 1:], None),
-        (np.s_[:-1, :], np.s_[1:, :], None),
-        (np.s_[:, :-2], np.s_[:, 2:], np.s_[:, 1:-1]),  # across one unseen cell
-        (np.s_[:-2, :], np.s_[2:, :], np.s_[1:-1, :]),
-    )
-    for a, b, gap in pairs:
-        both = off[a] & off[b] & (np.abs(h[a] - h[b]) <= config.max_riser_m)
-        if gap is not None:
-            both &= ~known[gap]
-        rows.append(idx[a][both])
-        cols.append(idx[b][both])
+    # right, down, and two apart across one unseen cell (right, down)
+    for di, dj in ((0, 1), (1, 0), (0, 2), (2, 0)):
+        a = np.flatnonzero((ci + di < height) & (cj + dj < width))
+        pos = np.minimum(np.searchsorted(cells, cells[a] + di * width + dj), n - 1)
+        both = (cells[pos] == cells[a] + di * width + dj) & (
+            np.abs(values[a] - values[pos]) <= config.max_riser_m
+        )
+        if di == 2 or dj == 2:
+            both &= ~known.reshape(-1)[cells[a] + (di // 2) * width + dj // 2]
+        rows.append(a[both])
+        cols.append(pos[both])
     r, c = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(r), np.int8), (r, c)), shape=(n, n))
     count, labels = connected_components(graph, directed=False)
-    values = h[off]
     hi = np.full(count, -np.inf)
     lo = np.full(count, np.inf)
     np.maximum.at(hi, labels, values)
@@ -251,7 +251,7 @@ def stairs_cells(
     up = big & (lo > 0) & (lo <= config.max_foot_m) & (hi >= config.min_rise_m)
     down = big & (hi < 0) & (hi >= -config.max_foot_m) & (lo <= -config.min_rise_m)
     sign = np.where(up, 1, np.where(down, -1, 0)).astype(np.int8)
-    out[off] = sign[labels]
+    out.reshape(-1)[cells] = sign[labels]
     return out
 
 
