@@ -30,10 +30,12 @@ Storeys (only when the observations carry the optional ``elevation``, the agent'
 its start; Habitat's ObjectNav has none, and then nothing below happens): the agent keeps one
 :class:`StoreyMaps` per storey (semantic map, collision map, exclusions, stair surfaces), takes
 the storey's up again when it comes back (:mod:`fsenav.mapping.floors` says when the storey
-changes), never counts stairs as obstacles, and when a storey has no frontier left heads for
-the top (bottom) of its stairs, or, with none seen yet, surveys the explored places farthest
-from its path, turning round on each (stairs walled at the sides are seen only from their
-foot). Gps and compass stay 2-D: every storey's map shares the episode's frame.
+changes), never counts stairs as obstacles, heads for the top (bottom) of seen stairs to a
+storey it never entered once it has spent ``new_storey_after_steps`` steps on its storey, and
+when a storey has no frontier left heads for its stairs, or, with none seen yet, surveys the
+explored places farthest from its path, turning round on each (stairs walled at the sides
+are seen only from their foot). Gps and compass stay 2-D: every storey's map shares the
+episode's frame.
 """
 
 from __future__ import annotations
