@@ -104,12 +104,16 @@ class FloorConfig:
     new_storey_after_steps: int = 100
     """Steps on a storey after which seen stairs to a storey never entered are chosen before
     the frontiers (a rule of their own, not the cost-utility score: a stairway's utility,
-    a whole storey, is not on the map), while the goal is not on the map. Without it stairs
-    are offered only once the storey has no frontier left, which in the homes world's
-    two-storey houses seldom comes within 500 steps; sooner, and a goal on the start's
-    storey is left before it is found. The value: cross-floor episodes of the two-storey
-    val split (``RESULTS.md``); a storey already entered is still offered only when
-    exhausted, so the agent does not go up and down."""
+    a whole storey, is not on the map), while the goal is not on the map; stairs to a storey
+    already entered are still offered only when this one is exhausted, so the agent does
+    not go up and down. Without the rule stairs wait for a storey without frontiers, which
+    in the homes world's two-storey houses seldom comes within 500 steps; much sooner, and a
+    goal on the start's storey is left before it is found (a fifth of the 500 steps is what
+    a same-floor search is given). Measured on the first cross-floor episode of each of the
+    two-storey val split's 10 houses (ground truth, ``--elevation``): frontier succeeds in
+    2 of 10 with and without it (one success 15 steps sooner), FSE in 0 of 10, and FSE never
+    leaves its storey either way: the stairs are seldom seen at all (from their foot or
+    top only, the sides being walled or guarded), which limits this rule, not its value."""
     stairs_exclusion_m: float = 0.3
     """A reached (or unreachable) stairway goal excludes the stair cells this close, metres
     (a tread and a bit: the next goal is the next treads up)."""
