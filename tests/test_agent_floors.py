@@ -22,6 +22,7 @@ from fsenav.core.geometry import heading_to_quaternion
 from fsenav.core.observations import CameraConfig, ObservationFieldError, PoseCheckConfig
 from fsenav.mapping.floors import FloorConfig
 from fsenav.perception.segmenter import GroundTruthSegmenter
+from fsenav.policy.base import LongTermGoal
 from fsenav.policy.classical import NearestFrontierSelector
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episode_generation import EpisodeGenConfig, generate_storey_episodes
@@ -170,14 +171,17 @@ def test_elevation_jump_of_more_than_a_storey_is_refused(climb_env: ObjectNavEnv
     assert agent.state.map_version == version + 1
 
 
-@pytest.mark.parametrize(("index", "steps", "change_step"), [(0, 220, 172), (2, 205, 139)])
+@pytest.mark.parametrize(("index", "steps", "change_step"), [(0, 210, 172), (2, 171, 139)])
 def test_frontier_agent_finds_the_tv_upstairs(index: int, steps: int, change_step: int) -> None:
     """Frontier method, ground-truth segmentation, from the ground floor: the agent surveys
     the ground storey until it sees the stair's foot (episode 0 starts beside the walled
     flight, episode 2 in front of its foot), climbs on a stairway goal, changes storey once
     and stops at the tv on storey 1. In episode 0 the stairs are seen at step 151, past
     ``new_storey_after_steps`` (100): they are chosen before the frontier the survey left
-    (without that rule only at step 159, when it is reached: 230 steps)."""
+    (without that rule only at step 159, when it is reached). Arrived on storey 1 on the
+    flight, the agent walks on along it (``arrival_ahead_m``) to the floor instead of
+    choosing among the new map's frontiers (episode 2: 34 steps fewer, 171 instead of 205;
+    episode 0: 210 instead of 220)."""
     env = _env(_episodes())
     agent = _agent()
     obs, info = env.reset(options={"episode_index": index})
@@ -210,8 +214,8 @@ def test_without_elevation_the_agent_keeps_one_map() -> None:
 def test_seen_stairs_to_a_new_storey_are_chosen_after_new_storey_after_steps() -> None:
     """Episode 0 with ``new_storey_after_steps`` 1,000,000 (stairs only once the storey has
     no frontier left): the agent goes on to the frontier beside the stair's foot and climbs
-    on a stairway goal at step 159 only, changing storey at 170 and stopping after 230 steps,
-    ten more than with the default (100) rule."""
+    on a stairway goal at step 159 only, changing storey at 170 and stopping after 200 steps
+    (the default rule's climb, from 151, arrives with another view: 210)."""
     env = _env(_episodes())
     agent = NavAgent(
         NearestFrontierSelector(),
@@ -229,5 +233,28 @@ def test_seen_stairs_to_a_new_storey_are_chosen_after_new_storey_after_steps() -
         if terminated or truncated:
             break
     env.close()
-    assert info["success"] and info["steps"] == 230
+    assert info["success"] and info["steps"] == 200
     assert first_stairs == 159 and agent.state.storey_changes == [(170, 1)]
+
+
+def test_arrived_on_the_flight_the_agent_walks_on_to_the_floor(climb_env: ObjectNavEnv) -> None:
+    """Just after the storey change (observation 12, the first tread above the landing, 1.26 m
+    below storey 1's guessed floor, entered from below) the next goal is the one cell 1 m
+    straight ahead along the flight (+x: the map's x, the start faced +x); on the ground
+    storey's landing (observation 10) it is the onward goal, the top of the stairs seen (four
+    cells)."""
+    agent = _agent()
+    goals: dict[int, tuple[LongTermGoal | None, tuple[int, int]]] = {}
+
+    def look(k: int, _obs: object) -> None:
+        if k in (11, 13):  # after observations 10 and 12
+            pose = agent.mapper.agent_pose
+            ahead = agent.mapper.global_grid.xy_to_ij(pose.x_m + 1.0, pose.y_m)
+            goals[k - 1] = (agent._select(), ahead)
+
+    _walk(climb_env, agent, look)
+    (arrived, ahead), (landing, _) = goals[12], goals[10]
+    assert arrived is not None and arrived.kind == "stairs"
+    assert arrived.cells_global_ij.tolist() == [list(ahead)]
+    assert landing is not None and landing.kind == "stairs"
+    assert len(landing.cells_global_ij) == 4

@@ -825,6 +825,26 @@ class NavAgent:
             return None
         return LongTermGoal(cells + np.array([i0, j0], np.int64), "stairs")
 
+    def _ahead_goal(self) -> LongTermGoal | None:
+        """The cell ``arrival_ahead_m`` straight ahead, for an agent on the stairs that
+        brought it to its storey (None when it lies outside the local window).
+
+        The storey changes on the stairs (:func:`fsenav.mapping.floors.storey_at`), with the
+        agent facing along the flight, and the new storey's map holds only what was seen
+        since: its stairs are seldom judged yet (a floor still guessed puts the floor beyond
+        them off the floor too), and its frontiers may lie back down the stairs. Walking on
+        along the flight reaches the floor, where the floor is refined and exploring goes on.
+        """
+        pose, n = self.mapper.agent_pose, self.config.mapper.local_size_cells
+        ahead_m = self.config.floors.arrival_ahead_m
+        x_m = pose.x_m + ahead_m * math.cos(pose.yaw_rad)
+        y_m = pose.y_m + ahead_m * math.sin(pose.yaw_rad)
+        i, j = self.mapper.local_grid.xy_to_ij(x_m, y_m)
+        if not (0 <= i < n and 0 <= j < n):
+            return None
+        i0, j0 = self.mapper.local_offset_ij
+        return LongTermGoal(np.array([[i + i0, j + j0]], np.int64), "stairs")
+
     def _survey_goal(self) -> LongTermGoal | None:
         """An explored free cell farthest from the agent's path, to turn round on (None
         without ``elevation``, or when every such cell is within ``survey_min_m`` of it).
@@ -877,6 +897,10 @@ class NavAgent:
                 onward = self._stairway_goal(way)
                 if onward is not None:
                     return onward
+            else:  # on the stairs that brought it here: on to this storey's floor
+                ahead = self._ahead_goal()
+                if ahead is not None:
+                    return ahead
         early = self._new_storey_goal()
         if early is not None:
             return early

@@ -178,50 +178,56 @@ def test_surface_heights_keep_the_top_below_the_camera_and_mark_faces() -> None:
     assert surface[0, 1] == pytest.approx(0.35)
 
 
+STEPS = (((0, 1), None), ((1, 0), None), ((0, 2), (0, 1)), ((2, 0), (1, 0)))
+"""Neighbour offsets of a stair cell, and the cell between that must be unseen (or None)."""
+
+
+def _flood(
+    start: tuple[int, int], surface_m: np.ndarray, off: np.ndarray, seen: np.ndarray, riser: float
+) -> list[tuple[int, int]]:
+    """The off-floor cells linked to ``start`` (marked in ``seen``), by plain loops."""
+    height, width = surface_m.shape
+    inside = lambda c: 0 <= c[0] < height and 0 <= c[1] < width  # noqa: E731
+    component, todo = [], [start]
+    seen[start] = True
+    while todo:
+        i, j = todo.pop()
+        component.append((i, j))
+        for (di, dj), gap in STEPS:
+            for sgn in (1, -1):
+                b = (i + sgn * di, j + sgn * dj)
+                g = None if gap is None else (i + sgn * gap[0], j + sgn * gap[1])
+                ok = inside(b) and off[b] and not seen[b]
+                ok = ok and (g is None or not np.isfinite(surface_m[g]))
+                if ok and abs(float(surface_m[i, j]) - float(surface_m[b])) <= riser:
+                    seen[b] = True
+                    todo.append(b)
+    return component
+
+
+def _sign(values: list[float], config: FloorConfig) -> int:
+    lo, hi = min(values), max(values)
+    if len(values) < config.min_cells:
+        return 0
+    if 0 < lo <= config.max_foot_m and hi >= config.min_rise_m:
+        return 1
+    if -config.max_foot_m <= hi < 0 and lo <= -config.min_rise_m:
+        return -1
+    return 0
+
+
 def _stairs_by_loops(surface_m: np.ndarray, tall: np.ndarray, config: FloorConfig) -> np.ndarray:
     """stairs_cells written as plain loops: flood fill over off-floor cells, then the rules."""
-    height, width = surface_m.shape
     known = np.isfinite(surface_m)
     off = known & ~tall & (np.abs(np.where(known, surface_m, 0.0)) > config.floor_tolerance_m)
-    out = np.zeros((height, width), np.int8)
-    seen = np.zeros((height, width), bool)
-
-    def linked(a: tuple[int, int], b: tuple[int, int], gap: tuple[int, int] | None) -> bool:
-        if not (0 <= b[0] < height and 0 <= b[1] < width and off[b]):
-            return False
-        if gap is not None and known[gap]:
-            return False
-        return abs(float(surface_m[a]) - float(surface_m[b])) <= config.max_riser_m
-
+    out = np.zeros(surface_m.shape, np.int8)
+    seen = np.zeros(surface_m.shape, bool)
     for start in zip(*np.nonzero(off), strict=True):
-        if seen[start]:
-            continue
-        component, todo = [], [start]
-        seen[start] = True
-        while todo:
-            i, j = todo.pop()
-            component.append((i, j))
-            steps = [((0, 1), None), ((1, 0), None), ((0, 2), (0, 1)), ((2, 0), (1, 0))]
-            for (di, dj), gap in steps:
-                for sgn in (1, -1):
-                    b = (i + sgn * di, j + sgn * dj)
-                    g = None if gap is None else (i + sgn * gap[0], j + sgn * gap[1])
-                    if (g is None or (0 <= g[0] < height and 0 <= g[1] < width)) and linked(
-                        (i, j), b, g
-                    ):
-                        if not seen[b]:
-                            seen[b] = True
-                            todo.append(b)
-        values = [float(surface_m[c]) for c in component]
-        lo, hi = min(values), max(values)
-        sign = 0
-        if len(component) >= config.min_cells:
-            if 0 < lo <= config.max_foot_m and hi >= config.min_rise_m:
-                sign = 1
-            elif -config.max_foot_m <= hi < 0 and lo <= -config.min_rise_m:
-                sign = -1
-        for c in component:
-            out[c] = sign
+        if not seen[start]:
+            component = _flood(start, surface_m, off, seen, config.max_riser_m)
+            sign = _sign([float(surface_m[c]) for c in component], config)
+            for c in component:
+                out[c] = sign
     return out
 
 

@@ -114,6 +114,10 @@ class FloorConfig:
     2 of 10 with and without it (one success 15 steps sooner), FSE in 0 of 10, and FSE never
     leaves its storey either way: the stairs are seldom seen at all (from their foot or
     top only, the sides being walled or guarded), which limits this rule, not its value."""
+    arrival_ahead_m: float = 1.0
+    """An agent on the stairs that brought it to its storey heads this far straight ahead
+    (along the flight, to the storey's floor) rather than for the new storey's frontiers,
+    metres (:meth:`fsenav.agent.NavAgent._ahead_goal`): four forward steps."""
     stairs_exclusion_m: float = 0.3
     """A reached (or unreachable) stairway goal excludes the stair cells this close, metres
     (a tread and a bit: the next goal is the next treads up)."""
