@@ -88,10 +88,12 @@ class FloorConfig:
     max_foot_m: float = 0.4
     """A staircase's lowest seen cell is at most this far from the floor (two risers), metres
     (beds, seats and tables are higher)."""
-    stairs_context_m: float = 1.0
-    """Stairs are judged again only on the cells a frame updated (its vision box), each with
-    the cells this far around them (a flight crossing the box's edge keeps its foot and
-    treads beyond it), metres (:meth:`fsenav.agent.NavAgent._stairs_local`)."""
+    stairs_context_m: float = 2.0
+    """Stairs are judged again only on the cells a frame can update (its vision box), each
+    with the cells this far around them, metres (:meth:`fsenav.agent.NavAgent._stairs_local`):
+    a flight crossing the box's edge keeps its foot and treads beyond it (a flight and its
+    landing are at most 3 m long), else its cells inside the box, cut off from their foot,
+    would lose their label."""
     min_cells: int = 20
     """Cells a staircase has at least (0.05 m2 at 5 cm)."""
     below_camera_margin_m: float = 0.05
