@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from fsenav.cli import main
+from fsenav.core.observations import CameraConfig
 from fsenav.eval.outcomes import (
     EpisodeFacts,
     Outcome,
@@ -17,7 +18,7 @@ from fsenav.eval.outcomes import (
     record_fields,
 )
 from fsenav.eval.report import floor_table, summarize_by_floor
-from fsenav.eval.runner import EPISODES_FILE, EvalConfig, write_summary
+from fsenav.eval.runner import EPISODES_FILE, EvalConfig, run_evaluation, write_summary
 
 
 def _facts(
@@ -165,3 +166,35 @@ def test_summary_results_and_report_split_the_floors(
     assert "| goal_on_another_floor |" in header
     row = out.splitlines()[-1]
     assert row.startswith(f"| {run} | 5 | 3 (60.0%) | 0 (0.0%) | 1 (20.0%) |")
+
+
+def test_a_two_storey_evaluation_records_the_floors(tmp_path: Path) -> None:
+    """The first episode of the committed two-storey val split (a bed upstairs, start on the
+    ground floor) with the frontier agent at 160x120: its record carries the episode's
+    floors and the storeys walked, consistent with its outcome, and summary.json splits it
+    into the cross-floor group."""
+    config = EvalConfig(
+        "frontier",
+        "val",
+        tmp_path,
+        dataset_dir=Path(__file__).resolve().parents[2] / "data" / "objectnav-homes-2floors",
+        episodes=1,
+        workers=1,
+        seg="gt",
+        camera=CameraConfig(width_px=160, height_px=120),
+        elevation=True,
+    )
+    summary = run_evaluation(config, progress=False)
+    (record,) = [json.loads(line) for line in (tmp_path / EPISODES_FILE).read_text().splitlines()]
+    assert (record["start_floor"], record["goal_floor"], record["cross_floor"]) == (0, 1, True)
+    assert record["floors_walked"][0] == 0 and record["end_floor"] in (0, 1)
+    facts = record["outcome_facts"]
+    assert (facts["goal_floor"], facts["end_floor"]) == (1, record["end_floor"])
+    if record["success"]:
+        assert record["outcome"] == "success" and record["end_floor"] == 1
+    elif record["end_floor"] == 0:
+        assert record["outcome"] == "goal_on_another_floor"
+    else:
+        assert record["outcome"] not in ("success", "goal_on_another_floor")
+    assert list(summary["by_floor"]) == ["cross_floor"]
+    assert summary["by_floor"]["cross_floor"]["episodes"] == 1
