@@ -114,8 +114,10 @@ class FloorConfig:
     a same-floor search is given). Measured on the first cross-floor episode of each of the
     two-storey val split's 10 houses (ground truth, ``--elevation``): frontier succeeds in
     2 of 10 with and without it (one success 15 steps sooner), FSE in 0 of 10, and FSE never
-    leaves its storey either way: the stairs are seldom seen at all (from their foot or
-    top only, the sides being walled or guarded), which limits this rule, not its value."""
+    leaves its storey either way (with ``arrival_ahead_m`` as well: frontier 2 of 10 and on
+    the goal's storey in 3, FSE 0 of 10 and on it in 1): the stairs are seldom seen at all
+    (from their foot or top only, the sides being walled or guarded), which limits this
+    rule, not its value."""
     arrival_ahead_m: float = 1.0
     """An agent on the stairs that brought it to its storey heads this far straight ahead
     (along the flight, to the storey's floor) rather than for the new storey's frontiers,
