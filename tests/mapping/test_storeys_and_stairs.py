@@ -40,6 +40,34 @@ def test_storey_at_is_the_nearest_floor_or_a_new_one(
     assert storey_at(elevation_m, floors_m, CONFIG) == expected
 
 
+def _storeys(
+    trace_m: list[float], floors_m: dict[int, float], start: int, hysteresis: bool
+) -> list[int]:
+    """The storey after each elevation of ``trace_m``, each decision from the last."""
+    storey, out = start, []
+    for elevation_m in trace_m:
+        storey = storey_at(elevation_m, floors_m, CONFIG, storey if hysteresis else None)
+        out.append(storey)
+    return out
+
+
+HOMES = {0: 0.0, 1: 2.989}
+"""Floors of a homes house whose landing (1.494 m) is half a storey up: risers of 0.187 m."""
+
+
+def test_stepping_across_the_half_way_height_keeps_the_storey() -> None:
+    """Coming down a homes stair to its landing and stepping back and forth between the
+    landing (1.494 m, 0.001 m nearer the ground floor) and the tread above it: without
+    hysteresis every step flips the storey; with it (0.25 m) the agent stays on storey 1
+    until the tread below the landing (1.308 m, 0.373 m nearer the ground), then on 0 while
+    it steps back onto the landing; climbing again, storey 1 only on the tread above it."""
+    down = [2.802, 1.681, 1.494, 1.681, 1.494, 1.681, 1.494, 1.308, 1.494, 1.308, 1.121]
+    assert _storeys(down, HOMES, 1, hysteresis=False) == [1, 1, 0, 1, 0, 1, 0, 0, 0, 0, 0]
+    assert _storeys(down, HOMES, 1, hysteresis=True) == [1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0]
+    up = [1.121, 1.308, 1.494, 1.308, 1.494, 1.681, 1.494, 1.681, 1.868]
+    assert _storeys(up, HOMES, 0, hysteresis=True) == [0, 0, 0, 0, 0, 1, 1, 1, 1]
+
+
 def test_refine_floor_takes_the_level_farthest_from_the_entry() -> None:
     """A storey reached from the ground (entry 0) is guessed at 2.7 m: a level landing at
     2.22 m is taken first (within 0.5 m of the guess), the real floor at 3.15 m replaces it
@@ -148,3 +176,76 @@ def test_surface_heights_keep_the_top_below_the_camera_and_mark_faces() -> None:
     )  # fmt: skip
     surface_heights(low, 0.88, np.ones(1, bool), (ij[0][2:3], ij[1][2:3]), surface, tall, CONFIG)
     assert surface[0, 1] == pytest.approx(0.35)
+
+
+STEPS = (((0, 1), None), ((1, 0), None), ((0, 2), (0, 1)), ((2, 0), (1, 0)))
+"""Neighbour offsets of a stair cell, and the cell between that must be unseen (or None)."""
+
+
+def _flood(
+    start: tuple[int, int], surface_m: np.ndarray, off: np.ndarray, seen: np.ndarray, riser: float
+) -> list[tuple[int, int]]:
+    """The off-floor cells linked to ``start`` (marked in ``seen``), by plain loops."""
+    height, width = surface_m.shape
+    inside = lambda c: 0 <= c[0] < height and 0 <= c[1] < width  # noqa: E731
+    component, todo = [], [start]
+    seen[start] = True
+    while todo:
+        i, j = todo.pop()
+        component.append((i, j))
+        for (di, dj), gap in STEPS:
+            for sgn in (1, -1):
+                b = (i + sgn * di, j + sgn * dj)
+                g = None if gap is None else (i + sgn * gap[0], j + sgn * gap[1])
+                ok = inside(b) and off[b] and not seen[b]
+                ok = ok and (g is None or not np.isfinite(surface_m[g]))
+                if ok and abs(float(surface_m[i, j]) - float(surface_m[b])) <= riser:
+                    seen[b] = True
+                    todo.append(b)
+    return component
+
+
+def _sign(values: list[float], config: FloorConfig) -> int:
+    lo, hi = min(values), max(values)
+    if len(values) < config.min_cells:
+        return 0
+    if 0 < lo <= config.max_foot_m and hi >= config.min_rise_m:
+        return 1
+    if -config.max_foot_m <= hi < 0 and lo <= -config.min_rise_m:
+        return -1
+    return 0
+
+
+def _stairs_by_loops(surface_m: np.ndarray, tall: np.ndarray, config: FloorConfig) -> np.ndarray:
+    """stairs_cells written as plain loops: flood fill over off-floor cells, then the rules."""
+    known = np.isfinite(surface_m)
+    off = known & ~tall & (np.abs(np.where(known, surface_m, 0.0)) > config.floor_tolerance_m)
+    out = np.zeros(surface_m.shape, np.int8)
+    seen = np.zeros(surface_m.shape, bool)
+    for start in zip(*np.nonzero(off), strict=True):
+        if not seen[start]:
+            component = _flood(start, surface_m, off, seen, config.max_riser_m)
+            sign = _sign([float(surface_m[c]) for c in component], config)
+            for c in component:
+                out[c] = sign
+    return out
+
+
+def test_stairs_cells_agrees_with_plain_loops_on_random_grids() -> None:
+    """On 60 random grids of treads, floor, unseen and tall cells (up to 30 x 30, noisy
+    heights, 1-8 cells a staircase at least), the vectorised stairs_cells labels every cell
+    as the flood fill does, and at least a third of the grids hold stairs."""
+    rng = np.random.default_rng(7)
+    levels = [np.nan, 0.0, 0.05, 0.18, 0.36, 0.54, 0.72, -0.18, -0.36, -0.54, -0.72, 0.9]
+    share = [0.2, 0.3, 0.05, 0.07, 0.07, 0.07, 0.07, 0.04, 0.04, 0.04, 0.04, 0.01]
+    with_stairs = 0
+    for _ in range(60):
+        height, width = (int(v) for v in rng.integers(1, 31, 2))
+        h = rng.choice(levels, size=(height, width), p=share).astype(np.float32)
+        h += (rng.normal(0, 0.02, h.shape) * (rng.random(h.shape) < 0.5)).astype(np.float32)
+        tall = rng.random(h.shape) < 0.05
+        config = FloorConfig(min_cells=int(rng.integers(1, 9)))
+        expected = _stairs_by_loops(h, tall, config)
+        assert np.array_equal(stairs_cells(h, tall, config), expected)
+        with_stairs += bool(expected.any())
+    assert with_stairs >= 20

@@ -52,11 +52,13 @@ from fsenav.eval.outcomes import (
     verification_summary,
 )
 from fsenav.eval.report import (
+    floor_table,
     group_records,
     markdown_table,
     outcome_table,
     summarize,
     summarize_by,
+    summarize_by_floor,
     verification_table,
 )
 from fsenav.io.atomic import write_json_atomic, write_text_atomic
@@ -230,6 +232,7 @@ def _run_one(index: int) -> dict[str, Any]:
     # Agents without a map (random walk) have nothing to draw beside the camera.
     recorder = _recorder(config, episode.episode_id) if hasattr(agent, "mapper") else None
     positions = [env.agent_state.position.tolist()]  # world (x, y, z), the start first
+    floors = [info["floor"]] if "floor" in info else None  # storeys walked (multi-floor)
     start = time.perf_counter()
     while True:
         action = agent.act(obs)
@@ -237,12 +240,15 @@ def _run_one(index: int) -> dict[str, Any]:
             recorder.add(obs["rgb"], agent, episode.object_category, info)
         obs, _, terminated, truncated, info = env.step(action)
         positions.append(env.agent_state.position.tolist())
+        if floors is not None:
+            floors = _walked(env, info, floors)
         if terminated or truncated:
             break
     if recorder is not None:  # a last frame showing the outcome
         recorder.add(obs["rgb"], agent, episode.object_category, info)
         recorder.close(info)
     record = _record(episode, info, terminated, time.perf_counter() - start, env.config)
+    goal_floor = episode.info.goal_floor if floors is not None else None
     facts = EpisodeFacts(
         called_stop=bool(terminated),
         success=bool(info["success"]),
@@ -252,11 +258,49 @@ def _run_one(index: int) -> dict[str, Any]:
         # An agent without a map (random walk): "seen on the map" does not apply.
         goal_seen_on_map=agent.goal_category_seen if isinstance(agent, NavAgent) else None,
         steps_without_progress=steps_without_progress(positions, config.outcomes.stuck_radius_m),
+        goal_floor=goal_floor,
+        end_floor=int(info["floor"]) if goal_floor is not None else None,
     )
     record |= record_fields(facts, config.outcomes)
+    if floors is not None:
+        record |= floor_fields(episode, floors, int(info["floor"]))
     if isinstance(agent, NavAgent) and agent.config.verify.enabled:
         record["verdicts"] = [verdict_fields(v) for v in agent.state.verdicts]
     return record
+
+
+def _walked(env: ObjectNavEnv, info: Mapping[str, Any], floors: list[int]) -> list[int]:
+    """``floors`` with the env's storey appended when the agent stands on a storey's floor
+    other than the last one's (stairs and landings do not count: a landing is the lower
+    storey's in the env, so a look down the stairs from the landing is no change)."""
+    stack = env.floors
+    x_m, _, z_m = env.agent_state.position
+    if stack is None or stack.on_stairs(float(x_m), float(z_m)) or info["floor"] == floors[-1]:
+        return floors
+    return [*floors, int(info["floor"])]
+
+
+def floor_fields(episode: Any, floors: Sequence[int], end_floor: int) -> dict[str, Any]:
+    """The storeys of one episode in a multi-floor house, as ``episodes.jsonl`` entries.
+
+    ``start_floor`` / ``goal_floor`` / ``cross_floor`` come from the episode's info (absent
+    in an episode that does not name its floors), ``floors_walked`` is the sequence of storeys
+    whose floor the agent walked on (the start's first, one entry per change, stairs and
+    landings left out: ``[0, 1]`` climbed once) and ``end_floor`` the env's storey where the
+    episode ended, which the taxonomy's ``goal_on_another_floor`` compares with
+    ``goal_floor``.
+
+    Args:
+        episode: the :class:`~fsenav.sim.episodes.ObjectNavEpisode`.
+        floors: the storeys walked, in order.
+        end_floor: the env's ``floor`` at the end.
+    """
+    out: dict[str, Any] = {"floors_walked": list(floors), "end_floor": end_floor}
+    if episode.info.start_floor is not None and episode.info.goal_floor is not None:
+        out["start_floor"] = int(episode.info.start_floor)
+        out["goal_floor"] = int(episode.info.goal_floor)
+        out["cross_floor"] = bool(episode.info.cross_floor)
+    return out
 
 
 def verdict_fields(verdict: Verdict) -> dict[str, Any]:
@@ -430,6 +474,9 @@ def write_summary(
     summary["split"] = split
     summary["seg"] = config.seg if config.method != "random-walk" else "-"  # it sees no pixels
     summary["per_category"] = summarize_by(records, "object_category")
+    by_floor = summarize_by_floor(records)
+    if by_floor is not None:
+        summary["by_floor"] = by_floor
     summary.update(failure_counts(records))
     summary["outcomes"] = outcome_summary(records)
     by_category = group_records(records, "object_category")
@@ -465,6 +512,10 @@ def write_summary(
         title + table + "\n## Per category\n\n" + per_cat + "\n## Outcomes\n\n" + outcomes
         + "\n## Outcomes per category\n\n" + outcomes_per_cat
     )  # fmt: skip
+    if by_floor is not None:
+        text += "\n## Same- and cross-floor episodes\n\n" + floor_table(
+            {config.method: summary}, "method"
+        )
     if verification is not None:
         text += "\n## Verification before STOP\n\n" + verification_table({config.method: summary})
     write_text_atomic(config.out_dir / TABLE_FILE, text + note)
