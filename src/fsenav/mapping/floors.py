@@ -15,7 +15,7 @@ changing the elevation; ``level_steps`` in a row: one may run along a tread) wit
 The agent is on the storey whose floor is nearest its elevation, or on a new one when it is
 more than half ``storey_height_m`` beyond the highest (lowest) known floor; it leaves its
 storey for another known one only ``storey_hysteresis_m`` nearer that one's floor (more than a
-riser: an agent stepping to and fro across the half-way height keeps its storey). In the
+riser: an agent stepping back and forth across the half-way height keeps its storey). In the
 hand-built house (2.7 m storeys, a landing at 1.26 m) the change comes on the first tread
 above the landing (1.44 m) and, coming down, on the first tread below it (1.08 m: the landing
 is only 0.18 m nearer the ground floor); in the homes world (storeys 2.68-3.18 m

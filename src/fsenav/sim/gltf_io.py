@@ -1,4 +1,4 @@
-"""Scenes to and from glTF binary (``.glb``) plus a semantic annotation JSON.
+"""Scenes back and forthm glTF binary (``.glb``) plus a semantic annotation JSON.
 
 ``save_scene(scene, Path("d/house_000007.glb"))`` writes two files side by side:
 
