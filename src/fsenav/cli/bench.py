@@ -25,12 +25,13 @@ from fsenav.cli.common import (
     size_text,
 )
 from fsenav.core.errors import FsenavError
+from fsenav.perception.rednet import RedNetConfig
 from fsenav.rl.global_env import GlobalEnvConfig
 
 NET_PRESETS = ("cpu", "paper")
 """Presets of the global policy's network and env."""
-SEG_PRESETS = ("cpu", "cpu-large", "paper")
-"""Presets of the segmenter's network (:meth:`fsenav.perception.rednet.RedNetConfig.preset`)."""
+SEG_PRESETS = RedNetConfig.preset_names()
+"""Presets of the segmenter's network."""
 
 
 def register(sub: SubParsers) -> None:

@@ -68,34 +68,15 @@ class RedNetConfig:
 
     @staticmethod
     def preset_names() -> tuple[str, ...]:
-        return ("cpu", "cpu-large", "paper")
+        return tuple(_PRESETS)
 
     @classmethod
     def preset(cls, name: str, num_classes: int = NUM_CATEGORIES + 1) -> RedNetConfig:
-        """The named preset (``cpu``, ``cpu-large`` or ``paper``) for ``num_classes`` classes."""
-        if name == "cpu":
-            return cls(name="cpu", num_classes=num_classes)
-        if name == "cpu-large":
-            return cls(
-                name="cpu-large",
-                stem_channels=24,
-                stage_channels=(24, 48, 96, 160),
-                stage_blocks=(2, 2, 2, 1),
-                decoder_channels=(96, 48, 24, 24),
-                num_classes=num_classes,
-            )
-        if name == "paper":
-            return cls(
-                name="paper",
-                block="bottleneck",
-                stem_channels=64,
-                stage_channels=(256, 512, 1024, 2048),
-                stage_blocks=(3, 4, 6, 3),
-                decoder_channels=(512, 256, 128, 64),
-                num_classes=num_classes,
-            )
-        known = ", ".join(cls.preset_names())
-        raise FsenavError(f"unknown segmenter preset {name!r}; known: {known}")
+        """The named preset (:data:`_PRESETS`) for ``num_classes`` output classes."""
+        if name not in _PRESETS:
+            known = ", ".join(_PRESETS)
+            raise FsenavError(f"unknown segmenter preset {name!r}; known: {known}")
+        return cls(name=name, num_classes=num_classes, **_PRESETS[name])
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (tuples become lists)."""
@@ -120,6 +101,26 @@ def _conv_bn_relu(c_in: int, c_out: int, kernel: int = 3, stride: int = 1) -> nn
         nn.BatchNorm2d(c_out),
         nn.ReLU(inplace=True),
     )
+
+
+_PRESETS: dict[str, dict[str, Any]] = {
+    "cpu": {},
+    "cpu-large": {
+        "stem_channels": 24,
+        "stage_channels": (24, 48, 96, 160),
+        "stage_blocks": (2, 2, 2, 1),
+        "decoder_channels": (96, 48, 24, 24),
+    },
+    "paper": {
+        "block": "bottleneck",
+        "stem_channels": 64,
+        "stage_channels": (256, 512, 1024, 2048),
+        "stage_blocks": (3, 4, 6, 3),
+        "decoder_channels": (512, 256, 128, 64),
+    },
+}
+"""Each preset's fields that differ from :class:`RedNetConfig`'s defaults (the module
+docstring says what each is for)."""
 
 
 class _BasicBlock(nn.Module):
