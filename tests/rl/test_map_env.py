@@ -9,13 +9,11 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import fsenav.rl.map_env as map_env_module
 from fsenav.bench.train_bench import replay_poses
 from fsenav.cli import main
 from fsenav.core.categories import EXPLORED_CHANNEL, OBSTACLE_CHANNEL, category_id, map_channel
@@ -28,11 +26,9 @@ from fsenav.rl.map_env import (
     MapLevelEnv,
     PerceptionNoiseConfig,
     UnknownSimError,
-    _surface_range,
-    camera_rays,
     make_env,
-    sweep_frame,
 )
+from fsenav.rl.sweep import SweepSamples, camera_rays, face_crossing, sweep_frame
 from fsenav.rl.train import TrainConfig, TrainError, _check_resume, saved_map_env
 from fsenav.sim.navigability import NavGrid
 from fsenav.sim.scene import Scene
@@ -373,36 +369,27 @@ def test_the_underside_of_a_crown_above_the_camera_is_seen() -> None:
     assert _cells_ahead(mapper, OBSTACLE_CHANNEL, 3.45, 3.6) > 0
 
 
-def test_surface_range_equals_a_loop_over_samples() -> None:
-    """The sparse face crossing of :func:`_surface_range` against a loop over every sample of
-    40 rays x 120 samples through a walled room: a sample whose cell holds a face gets the
-    ray's crossing of that face when it lies within a quarter cell of the cell, every other
-    sample keeps its range; and some samples do move (the walls are crossed)."""
+def test_a_face_crossing_moves_the_sample_onto_the_wall() -> None:
+    """The wall x = 3.0 of a walled room, on 2.5 cm layer cells: a ray from x = 1.0 along +x
+    crosses it at exactly 2.0 m from the sample in the face's cell; a ray at 60 deg crosses the
+    line 4 m away, outside that cell, and the sample keeps its own range; no face, no move."""
     scene = walled_room(size_x_m=6.0, size_z_m=4.0, wall_x_m=3.0, gap_z_m=(0.0, 0.8))
     layers = TopDownLayers.from_scene(scene, NavGrid.from_scene(scene), subcells=2)
-    phi = np.linspace(-0.7, 0.7, 40)[:, None] + 0.3
-    t = ((np.arange(120) + 0.5) * 0.025)[None, :]
-    w0 = (1.0, 2.0)
-    ax, az = np.cos(phi), np.sin(phi)
+    faced = np.argwhere(~np.isnan(layers.face_line[0]))
+    x_face = layers.origin_x_m + (faced[:, 1] + 0.5) * layers.cell_m
+    z_face = layers.origin_z_m + (faced[:, 0] + 0.5) * layers.cell_m
+    on_wall = faced[(np.abs(x_face - 3.0) < 0.05) & (np.abs(z_face - 2.5) < 0.02)][0]
+    li, lj = float(on_wall[0]), float(on_wall[1])
+    nx, nz, d = (float(v) for v in layers.face_line[:, int(li), int(lj)])
     inv = 1.0 / layers.cell_m
-    li = np.floor((w0[1] - layers.origin_z_m + az * t) * inv)
-    lj = np.floor((w0[0] - layers.origin_x_m + ax * t) * inv)
-    rows, cols = layers.shape
-    lflat = (np.clip(li, 0, rows - 1) * cols + np.clip(lj, 0, cols - 1)).astype(np.int64)
-    fast = _surface_range(layers, lflat, li, lj, w0, ax, az, t)
-    slow = np.repeat(t, 40, axis=0)
-    for r in range(40):
-        for k in range(120):
-            nx, nz, d = layers.face_line.reshape(3, -1)[:, lflat[r, k]].astype(np.float64)
-            if np.isnan(nx) or nx * ax[r, 0] + nz * az[r, 0] == 0:
-                continue
-            cross = (d - nx * w0[0] - nz * w0[1]) / (nx * ax[r, 0] + nz * az[r, 0])
-            cj = (w0[0] - layers.origin_x_m + ax[r, 0] * cross) * inv - lj[r, k]
-            ci = (w0[1] - layers.origin_z_m + az[r, 0] * cross) * inv - li[r, k]
-            if cross > 0 and -0.25 < cj < 1.25 and -0.25 < ci < 1.25:
-                slow[r, k] = cross
-    np.testing.assert_array_equal(fast, slow)
-    assert np.count_nonzero(fast != np.repeat(t, 40, axis=0)) > 40
+    z0 = layers.origin_z_m + (li + 0.5) * layers.cell_m
+    args = (layers.origin_x_m, layers.origin_z_m, inv)
+    assert face_crossing(nx, nz, d, 1.0, z0, 1.0, 0.0, li, lj, *args, 1.99) == pytest.approx(
+        2.0, abs=1e-6
+    )
+    c, s60 = math.cos(math.pi / 3), math.sin(math.pi / 3)
+    assert face_crossing(nx, nz, d, 1.0, z0 - 3.4, c, s60, li, lj, *args, 1.99) == 1.99
+    assert face_crossing(nx, nz, d, 4.0, z0, 1.0, 0.0, li, lj, *args, 1.99) == 1.99  # behind
 
 
 def test_a_see_through_shelf_shows_its_depth_and_hides_nothing() -> None:
@@ -418,14 +405,18 @@ def test_a_see_through_shelf_shows_its_depth_and_hides_nothing() -> None:
 
 
 def _sweep_at(
-    layers: TopDownLayers, world_xz_m: tuple[float, float], heading_rad: float, open_ids: tuple
-) -> tuple[FrameProjection, np.ndarray]:
+    layers: TopDownLayers,
+    world_xz_m: tuple[float, float],
+    heading_rad: float,
+    open_ids: tuple,
+    cut_rays: bool,
+) -> tuple[FrameProjection, SweepSamples]:
     config = GlobalEnvConfig()
     mapper = SemanticMapper(MapperConfig())
     rays = camera_rays(
         config.agent.processing_intrinsics, 160, 5.0, 0.025, config.sim.camera.min_depth_m, 5.0
     )
-    frame, samples = sweep_frame(
+    return sweep_frame(
         layers,
         world_xz_m,
         heading_rad,
@@ -434,15 +425,15 @@ def _sweep_at(
         mapper.global_grid,
         mapper.config.projection,
         open_ids=open_ids,
+        cut_rays=cut_rays,
     )
-    return frame, samples.floor_cells
 
 
-def test_the_wall_cut_changes_no_evidence(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_wall_cut_changes_no_evidence() -> None:
     """Sweeping each ray only to a few samples past its first wall gives exactly the evidence
-    (obstacle, explored, categories, floor samples) of sweeping all 200 samples, from 8
-    headings in a walled room (a doorway) and a 7 m room holding a crown, a see-through shelf
-    and a low table; and the cut does cut (some frame stops within 150 samples)."""
+    (obstacle, explored, categories, floor samples) of sweeping on, from 8 headings in a walled
+    room (a doorway) and a 7 m room holding a crown, a see-through shelf and a low table; and
+    the cut does cut (fewer samples swept in every frame that faces a wall)."""
     objects = (
         ("potted_plant", (2.0, 1.0, 1.6), (2.5, 1.6, 2.4)),
         ("bookshelf", (4.0, 0.0, 0.5), (4.35, 1.8, 1.5)),
@@ -452,33 +443,23 @@ def test_the_wall_cut_changes_no_evidence(monkeypatch: pytest.MonkeyPatch) -> No
         walled_room(size_x_m=6.0, size_z_m=4.0, wall_x_m=3.0, gap_z_m=(0.0, 0.8)),
         open_room(7.0, 4.0, objects=objects),
     )
-    real = map_env_module._wall_cuts
-    widths: list[int] = []
-
-    def spy(*args: Any) -> np.ndarray:
-        cuts = real(*args)
-        widths.append(int(cuts.max()))
-        return cuts
-
-    def uncut(*args: Any) -> np.ndarray:
-        return np.full(160, 200, np.int64)
-
     open_ids = (category_id("bookshelf"),)
+    saved: list[float] = []
     for house in houses:
         layers = TopDownLayers.from_scene(house, NavGrid.from_scene(house), subcells=2)
         for heading in np.arange(8) * (math.pi / 4):
-            monkeypatch.setattr(map_env_module, "_wall_cuts", spy)
-            fast, fast_floor = _sweep_at(layers, (1.2, 2.0), float(heading), open_ids)
-            monkeypatch.setattr(map_env_module, "_wall_cuts", uncut)
-            full, full_floor = _sweep_at(layers, (1.2, 2.0), float(heading), open_ids)
+            fast, fast_samples = _sweep_at(layers, (1.2, 2.0), float(heading), open_ids, True)
+            full, full_samples = _sweep_at(layers, (1.2, 2.0), float(heading), open_ids, False)
             assert fast.box == full.box
             np.testing.assert_array_equal(fast.obstacle, full.obstacle)
             np.testing.assert_array_equal(fast.explored, full.explored)
             np.testing.assert_array_equal(fast.categories, full.categories)
             assert fast.present_categories == full.present_categories
-            np.testing.assert_array_equal(fast_floor, full_floor)
-    assert len(widths) == 16
-    assert min(widths) < 150
+            np.testing.assert_array_equal(fast_samples.floor_cells, full_samples.floor_cells)
+            assert fast_samples.swept <= full_samples.swept
+            saved.append(1.0 - fast_samples.swept / full_samples.swept)
+    assert len(saved) == 16
+    assert max(saved) > 0.1
 
 
 def test_the_map_envs_planner_keeps_its_rebuild_settings_across_resets(

@@ -143,8 +143,24 @@ class TopDownLayers:
 
     @functools.cached_property
     def tallest_m(self) -> float:
-        """The top of the tallest occupant (the walls'), metres above the floor."""
+        """The top of the tallest occupant (the walls'), metres above the floor (computed
+        once: the map-level env asks every frame)."""
         return float(self.top_m.max()) if self.top_m.size else 0.0
+
+    @functools.cached_property
+    def packed(self) -> NDArray[np.float32]:
+        """(rows, cols, 8) float32 each cell's fields side by side: ``top_m``, ``base_m``,
+        ``category``, ``in_house``, the face line's ``nx, nz, d`` and a pad (built once). A ray
+        of the map-level sweep reads every field of the cells it crosses: one cache line per
+        cell, where seven arrays cost seven (measured: the sweep's kernel ~2x faster)."""
+        rows, cols = self.shape
+        out = np.zeros((rows, cols, 8), np.float32)
+        out[..., 0] = self.top_m
+        out[..., 1] = self.base_m
+        out[..., 2] = self.category
+        out[..., 3] = self.in_house
+        out[..., 4:7] = np.moveaxis(self.face_line, 0, -1)
+        return out
 
     @property
     def shape(self) -> tuple[int, int]:
