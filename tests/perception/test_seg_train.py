@@ -17,11 +17,13 @@ from fsenav.core.errors import FsenavError
 from fsenav.perception.seg_dataset import AugmentConfig, FrameBatch, augment_batch
 from fsenav.perception.seg_train import (
     SegTrainConfig,
+    _FrameCounts,
     class_weights,
     confusion_matrix,
     evaluate,
     false_positive_categories,
     iou_from_confusion,
+    missed_categories,
     predict_labels,
     train,
 )
@@ -249,3 +251,45 @@ def test_evaluate_reports_false_positive_rates_per_goal_category(
     counted = iou_from_confusion(np.zeros((K, K), np.int64), 4, {"tv": 1})
     assert counted.false_positive_rate()["tv"] == pytest.approx(0.25)
     assert counted.false_positive_rate()["bed"] == 0.0
+
+
+def test_a_goal_is_missed_when_too_few_of_its_pixels_are_predicted() -> None:
+    """A 100x100 frame (min 20 px): a true chair of 50 px is visible; 19 of its pixels called
+    chair miss it, 20 find it; a 19-pixel toilet is not visible at all."""
+    label = np.zeros((100, 100), np.uint8)
+    label[0, :50] = 1  # a true chair, 50 px
+    label[10, :19] = 5  # a 19-pixel toilet
+    pred = np.zeros_like(label)
+    pred[0, :19] = 1
+    assert missed_categories(pred, label) == (["chair"], ["chair"])
+    pred[0, 19] = 1
+    assert missed_categories(pred, label) == (["chair"], [])
+
+
+def test_perception_noise_rates_from_the_frame_counts(
+    synthetic_frames: Callable[..., FrameBatch],
+) -> None:
+    """Hand-made frames: a chair visible in 2 frames and missed in 1, a false-positive tv in 1
+    of the 3: goal miss rate 0.5, false-positive rate 1/3; the ground-truth segmenter on
+    synthetic frames misses nothing and makes no false positive."""
+    label = np.zeros((3, 100, 100), np.uint8)
+    label[:2, :50, :50] = 1  # a chair in frames 0 and 1
+    pred = label.copy()
+    pred[1] = 0  # frame 1 misses it
+    pred[2, 60:65, 60:64] = 6  # frame 2: 20 tv pixels where there is no tv
+    counts = _FrameCounts()
+    for k in range(3):
+        counts.add(pred[k], label[k])
+    result = replace(
+        iou_from_confusion(np.zeros((K, K), np.int64), counts.frames, counts.false_positive),
+        visible_frames=counts.visible,
+        missed_frames=counts.missed,
+        any_false_positive_frames=counts.any_false_positive,
+    )
+    assert result.perception_noise() == pytest.approx(
+        {"goal_miss_rate": 0.5, "false_positive_rate": 1 / 3}
+    )
+    assert result.to_json_dict()["missed_frames"]["chair"] == 1
+    perfect = evaluate(GroundTruthSegmenter(), [synthetic_frames(4)])
+    assert sum(perfect.visible_frames.values()) > 0
+    assert perfect.perception_noise() == {"goal_miss_rate": 0.0, "false_positive_rate": 0.0}

@@ -16,6 +16,7 @@ from gymnasium.utils.env_checker import check_env
 
 from fsenav.bench.train_bench import replay_poses
 from fsenav.cli import main
+from fsenav.cli.train import measured_noise
 from fsenav.core.categories import EXPLORED_CHANNEL, OBSTACLE_CHANNEL, category_id, map_channel
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import Pose2D
@@ -484,3 +485,26 @@ def test_the_map_envs_planner_keeps_its_rebuild_settings_across_resets(
         assert render.agent.planner.config.rebuild_near_m is None
     finally:
         render.close()
+
+
+def test_perception_noise_rates_come_from_a_seg_eval_output(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The last line of ``fsenav seg eval --json`` gives the map env's noise rates; a file
+    without them, a missing file, or the rendering world: exit 2 and one line each."""
+    report = tmp_path / "seg.json"
+    rates = {"goal_miss_rate": 0.25, "false_positive_rate": 0.125}
+    report.write_text("progress\n" + json.dumps({"miou": 0.5, "perception_noise": rates}) + "\n")
+    assert measured_noise(report) == PerceptionNoiseConfig(0.25, 0.125)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"miou": 0.5}))
+    args = ["train", "--method", "fse", "--preset", "debug", "--out", str(tmp_path / "run")]
+    for flags, expected in (
+        (["--sim", "map", "--perception-noise", str(bad)], "with perception_noise rates"),
+        (["--sim", "map", "--perception-noise", str(tmp_path / "none.json")], "No such file"),
+        (["--sim", "render", "--perception-noise", str(report)], "only the map-level world"),
+    ):
+        assert main([*args, *flags]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and expected in err[0]
+    assert not (tmp_path / "run").exists()

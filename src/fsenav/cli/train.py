@@ -20,7 +20,7 @@ from fsenav.core.errors import FsenavError
 from fsenav.policy.policy_io import METHODS
 from fsenav.rl.global_env import EnvPreset, EpisodeSourceConfig, GlobalEnvConfig
 from fsenav.rl.imitation import ImitationConfig
-from fsenav.rl.map_env import check_sim
+from fsenav.rl.map_env import PerceptionNoiseConfig, check_sim
 from fsenav.rl.train import TrainConfig
 from fsenav.sim.houses import world_config
 
@@ -89,6 +89,14 @@ def register(sub: SubParsers) -> None:
         help="training world: render (the rendering env; the default for now, as no policy is "
         "trained on map yet) or map (the map-level env: no rendering, a 2-D visibility sweep)",
     )  # fmt: skip
+    parser.add_argument(
+        "--perception-noise",
+        type=Path,
+        metavar="SEG_EVAL_JSON",
+        help="map world only: segmentation errors at the per-frame rates a `fsenav seg eval "
+        "--json` output measured (its perception_noise: goal miss rate, false-positive rate); "
+        "default: none",
+    )
     add_field(parser, "--device", TrainConfig, "device")
     parser.add_argument(
         "--ray",
@@ -100,6 +108,30 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=_train)
+
+
+def measured_noise(path: Path) -> PerceptionNoiseConfig:
+    """The perception noise of a ``fsenav seg eval --json`` output (its last line).
+
+    Raises:
+        FsenavError: no such file, no JSON last line, or no measured rates in it (one line).
+    """
+    try:
+        lines = [line for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+        report = json.loads(lines[-1]) if lines else None
+    except OSError as err:
+        raise FsenavError(f"--perception-noise {path}: {err.strerror}") from None
+    except json.JSONDecodeError:
+        report = None
+    rates = report.get("perception_noise") if isinstance(report, dict) else None
+    miss = rates.get("goal_miss_rate") if isinstance(rates, dict) else None
+    false = rates.get("false_positive_rate") if isinstance(rates, dict) else None
+    if not isinstance(miss, float | int) or not isinstance(false, float | int):
+        raise FsenavError(
+            f"--perception-noise {path}: expected the last line of `fsenav seg eval --json` "
+            "with perception_noise rates (goal_miss_rate, false_positive_rate)"
+        )
+    return PerceptionNoiseConfig(goal_miss_rate=float(miss), false_positive_rate=float(false))
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -146,6 +178,11 @@ def _train(args: argparse.Namespace) -> int:
             holdout_split=args.imitation_holdout,
         ),
     )
+    if args.perception_noise is not None:
+        if sim != "map":
+            raise FsenavError("--perception-noise: only the map-level world (--sim map) has it")
+        noise = measured_noise(args.perception_noise)
+        config = replace(config, map_env=replace(config.map_env, noise=noise))
     if args.candidate_context:
         net = config.net.with_candidate_context(config.env.input_cell_m)
         config = replace(config, net=net)

@@ -22,7 +22,12 @@ holds a blob of that category (8-connected predicted pixels, at least
 :data:`FALSE_POSITIVE_MIN_SHARE` of the frame) without a single pixel of a true object of the
 category: a detection of something that is not there, which is what puts a wrong goal on the map
 (an IoU averages it away among the frame's true pixels; a prediction spilling over the edges of a
-true object is not counted).
+true object is not counted). A goal category is *visible* in a frame when its true pixels make
+at least that share, and *missed* when fewer than that share of the frame are its true pixels
+predicted as it: the frame adds no evidence of it to the map. The two per-frame rates the
+map-level training env's perception noise takes (:class:`fsenav.rl.map_env.PerceptionNoiseConfig`)
+are the missed share of visible goal frames and the share of frames that are a false positive of
+any goal category (:meth:`SegEvalResult.perception_noise`).
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -432,6 +437,26 @@ class SegEvalResult:
     """Per goal category, the frames that are false positives of it (module docstring)."""
     confusion: NDArray[np.int64] | None = None
     """(K, K) pixel counts, row = true class id, column = predicted (0 = background)."""
+    visible_frames: dict[str, int] = field(default_factory=dict)
+    """Per goal category, the frames in which it is visible (module docstring)."""
+    missed_frames: dict[str, int] = field(default_factory=dict)
+    """Per goal category, the frames in which it is visible and missed."""
+    any_false_positive_frames: int = 0
+    """Frames that are a false positive of at least one goal category."""
+
+    def perception_noise(self) -> dict[str, float | None]:
+        """The per-frame rates of the map-level env's perception noise (module docstring):
+        ``goal_miss_rate`` (missed over visible goal frames, all goal categories together) and
+        ``false_positive_rate`` (frames with a false positive of any goal category over all
+        frames); None without frames."""
+        visible = sum(self.visible_frames.values())
+        missed = sum(self.missed_frames.values())
+        return {
+            "goal_miss_rate": missed / visible if visible else None,
+            "false_positive_rate": (
+                self.any_false_positive_frames / self.frames if self.frames else None
+            ),
+        }
 
     def goal_confusion(self) -> dict[str, dict[str, float]]:
         """Row-normalised confusion of the goal categories and of the background.
@@ -486,6 +511,11 @@ class SegEvalResult:
                 k: None if v is None else round(v, 4) for k, v in self.false_positive_rate().items()
             },
             "goal_confusion": self.goal_confusion(),
+            "visible_frames": {n: self.visible_frames.get(n, 0) for n in GOAL_CATEGORIES},
+            "missed_frames": {n: self.missed_frames.get(n, 0) for n in GOAL_CATEGORIES},
+            "perception_noise": {
+                k: None if v is None else round(v, 4) for k, v in self.perception_noise().items()
+            },
         }
 
 
@@ -518,6 +548,53 @@ def false_positive_categories(
         if np.any(large & (true_pixels[1:] == 0)):
             out.append(name)
     return out
+
+
+def missed_categories(
+    pred: NDArray[np.integer],
+    label: NDArray[np.integer],
+    min_share: float = FALSE_POSITIVE_MIN_SHARE,
+) -> tuple[list[str], list[str]]:
+    """The goal categories visible in the frame (pred, label: (H, W) class ids) and those of
+    them it misses (module docstring)."""
+    min_pixels = max(1, math.ceil(min_share * pred.size))
+    visible, missed = [], []
+    for name in GOAL_CATEGORIES:
+        cid = CATEGORIES.index(name) + 1
+        true = label == cid
+        if int(np.count_nonzero(true)) < min_pixels:
+            continue
+        visible.append(name)
+        if int(np.count_nonzero(true & (pred == cid))) < min_pixels:
+            missed.append(name)
+    return visible, missed
+
+
+def _per_goal() -> dict[str, int]:
+    return dict.fromkeys(GOAL_CATEGORIES, 0)
+
+
+@dataclass
+class _FrameCounts:
+    """Per-frame counts of an evaluation (goal categories' false positives and misses)."""
+
+    frames: int = 0
+    false_positive: dict[str, int] = field(default_factory=_per_goal)
+    visible: dict[str, int] = field(default_factory=_per_goal)
+    missed: dict[str, int] = field(default_factory=_per_goal)
+    any_false_positive: int = 0
+
+    def add(self, pred: NDArray[np.integer], label: NDArray[np.integer]) -> None:
+        self.frames += 1
+        wrong = false_positive_categories(pred, label)
+        for name in wrong:
+            self.false_positive[name] += 1
+        self.any_false_positive += bool(wrong)
+        visible, missed = missed_categories(pred, label)
+        for name in visible:
+            self.visible[name] += 1
+        for name in missed:
+            self.missed[name] += 1
 
 
 def iou_from_confusion(
@@ -581,14 +658,17 @@ def evaluate(
 ) -> SegEvalResult:
     """IoU of ``segmenter`` on labelled frames (see the module docstring for the rules)."""
     confusion = np.zeros((NUM_CLASSES, NUM_CLASSES), np.int64)
-    false_positives = dict.fromkeys(GOAL_CATEGORIES, 0)
-    count = 0
+    counts = _FrameCounts()
     for frames in tqdm(batches, unit="house", disable=not progress):
         for k in range(len(frames)):
             scores = segmenter.segment(frame_observations(frames, k, depth))
             pred = predict_labels(scores)
             confusion += confusion_matrix(pred, frames.label[k])
-            for name in false_positive_categories(pred, frames.label[k]):
-                false_positives[name] += 1
-            count += 1
-    return iou_from_confusion(confusion, count, false_positives)
+            counts.add(pred, frames.label[k])
+    result = iou_from_confusion(confusion, counts.frames, counts.false_positive)
+    return replace(
+        result,
+        visible_frames=counts.visible,
+        missed_frames=counts.missed,
+        any_false_positive_frames=counts.any_false_positive,
+    )

@@ -49,8 +49,8 @@ against rendered frames, each one a difference in the maps or the trajectories:
 Same poses as the rendering env (``fsenav bench train``, 6 tune episodes): explored IoU
 0.98, obstacle 0.86 (median).
 
-Optional perception noise (:class:`PerceptionNoiseConfig`, off by default; its rates are to be
-measured from the learned segmenter on the tune split, not yet done) drops goal-category
+Optional perception noise (:class:`PerceptionNoiseConfig`, off by default; ``fsenav train
+--perception-noise`` takes its rates from ``fsenav seg eval --json``) drops goal-category
 evidence and adds persistent false-positive spots.
 """
 
@@ -90,15 +90,20 @@ class UnknownSimError(FsenavError, ValueError):
 
 @dataclass(frozen=True)
 class PerceptionNoiseConfig:
-    """Segmentation errors of the map-level env (defaults: none; rates not measured yet)."""
+    """Segmentation errors of the map-level env (defaults: none).
+
+    ``fsenav train --perception-noise`` takes both rates from a ``fsenav seg eval --json``
+    output (:meth:`fsenav.perception.seg_train.SegEvalResult.perception_noise`): measured on
+    sampled views of houses, not along the agent's path, and one rate for every goal category.
+    """
 
     goal_miss_rate: float = 0.0
-    """Probability that one frame's category points of the episode's goal category are lost.
-    Unmeasured: 0 until it is measured from the learned segmenter on the tune split."""
+    """Probability that one frame's category points of the episode's goal category are lost
+    (measured: the share of frames showing a goal category that the segmenter misses)."""
     false_positive_rate: float = 0.0
     """Probability per frame of a new false-positive spot of a random goal category on a
-    random visible floor sample; a spot is drawn again in every later frame that sees it.
-    Unmeasured: 0 until it is measured from the learned segmenter on the tune split."""
+    random visible floor sample; a spot is drawn again in every later frame that sees it
+    (measured: the share of frames that are a false positive of any goal category)."""
     false_positive_radius_cells: int = 2
     """Half-size of a false-positive blob (a square of ``2 r + 1`` cells)."""
 
