@@ -15,7 +15,7 @@ from fsenav.rl.global_env import GlobalEnvConfig
 def test_a_tiny_train_benchmark_reports_every_figure() -> None:
     """Debug preset, one house, one episode, one decision, one worker: every IoU lies in
     [0, 1] (or is NaN for an empty goal channel), both rates (per wall and per CPU second) are
-    positive, each ratio is theirs."""
+    positive, each ratio is theirs; the sweep's time is a median under its 90th percentile."""
     config = TrainBenchConfig(
         preset="debug",
         houses=1,
@@ -24,6 +24,7 @@ def test_a_tiny_train_benchmark_reports_every_figure() -> None:
         workers=1,
         speed_decisions=2,
         sr_episodes=0,
+        sweep_frames=5,
     )
     result = run_train_benchmark(config)
     assert result["fidelity_episodes"] == 1
@@ -41,6 +42,8 @@ def test_a_tiny_train_benchmark_reports_every_figure() -> None:
         result["cpu_speedup"], result["map_frames_per_cpu_s"] / result["render_frames_per_cpu_s"]
     )
     assert "render_sr" not in result  # sr_episodes=0: no SR run
+    assert result["sweep_frames"] == 5
+    assert 0.0 <= result["sweep_ms_median"] <= result["sweep_ms_p90"]
 
 
 def test_the_same_checkpoint_runs_whole_episodes_in_both_envs(tmp_path: Path) -> None:

@@ -21,7 +21,10 @@ happen before the clock starts), in one run, and their ratio; the two envs' glob
 alternate, each timed alone, so that load from other jobs on a shared machine falls on both.
 The same frames over the CPU seconds the workers spent (``*_frames_per_cpu_s``,
 ``cpu_speedup``) measure the envs' own cost where such load makes the wall clock unfair (a
-worker waiting for a core costs wall time, not CPU time).
+worker waiting for a core costs wall time, not CPU time). ``sweep_ms_*``: the map-level env's
+perception alone, :func:`fsenav.rl.sweep.sweep_frame` from ``sweep_frames`` random navigable
+poses of the speed run's first house, in this process (median and 90th percentile of the
+frames' CPU times, after one untimed call).
 """
 
 from __future__ import annotations
@@ -46,10 +49,12 @@ from fsenav.core.categories import (
     map_channel,
 )
 from fsenav.core.errors import FsenavError
+from fsenav.core.geometry import Pose2D
 from fsenav.eval.methods import LEARNED, LEARNED_BY_WORLD
 from fsenav.policy.checkpoint import LoadedPolicy, load_policy
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv, load_training_episodes
 from fsenav.rl.map_env import MapEnvConfig, MapLevelEnv, make_env
+from fsenav.rl.sweep import sweep_frame
 
 
 @dataclass(frozen=True)
@@ -88,6 +93,8 @@ class TrainBenchConfig:
     measured in each env (0: none)."""
     checkpoint: str | None = None
     """Exported policy of the SR run; None: the committed ``fse`` checkpoint of ``world``."""
+    sweep_frames: int = 200
+    """Random poses at which the sweep alone is timed (0: not timed)."""
 
     def __post_init__(self) -> None:
         if self.sr_episodes < 0:
@@ -312,6 +319,37 @@ def frames_per_second(
             venv.close()
 
 
+def sweep_timing(env_config: GlobalEnvConfig, frames: int, seed: int) -> dict[str, float]:
+    """CPU milliseconds of one sweep (median, 90th percentile) from ``frames`` random poses
+    (navigable cell, uniform heading) of the first episode's house."""
+    env = MapLevelEnv(env_config)
+    try:
+        env.reset(seed=seed)
+        layers, navgrid = env.layers(), env.sim.navgrid
+        rng = np.random.default_rng(seed)
+        cells = np.argwhere(navgrid.navigable)
+        mapper = env.agent.mapper
+        times = []
+        for k in range(frames + 1):
+            ci, cj = cells[rng.integers(len(cells))]
+            x = navgrid.origin_x_m + (cj + rng.random()) * navgrid.cell_m
+            z = navgrid.origin_z_m + (ci + rng.random()) * navgrid.cell_m
+            start = time.process_time()
+            sweep_frame(
+                layers, (float(x), float(z)), float(rng.uniform(-math.pi, math.pi)),
+                Pose2D(0.0, 0.0, 0.0), env.rays, mapper.global_grid, mapper.config.projection,
+                env_config.mapper.num_categories, open_ids=env.see_through_ids,
+            )  # fmt: skip
+            if k:  # the first call loads the compiled code
+                times.append(1000.0 * (time.process_time() - start))
+        return {
+            "sweep_ms_median": float(np.median(times)),
+            "sweep_ms_p90": float(np.percentile(times, 90)),
+        }
+    finally:
+        env.close()
+
+
 def run_train_benchmark(config: TrainBenchConfig) -> dict[str, Any]:
     """Fidelity and speed of the map-level env against the rendering env (one JSON object)."""
     base = GlobalEnvConfig.preset(config.preset)  # type: ignore[arg-type]
@@ -348,4 +386,7 @@ def run_train_benchmark(config: TrainBenchConfig) -> dict[str, Any]:
     result["render_frames_per_cpu_s"] = fps["render"].frames_per_cpu_s
     result["map_frames_per_cpu_s"] = fps["map"].frames_per_cpu_s
     result["cpu_speedup"] = fps["map"].frames_per_cpu_s / fps["render"].frames_per_cpu_s
+    if config.sweep_frames > 0:
+        result["sweep_frames"] = config.sweep_frames
+        result.update(sweep_timing(speed_config, config.sweep_frames, config.seed))
     return result

@@ -102,6 +102,10 @@ def register(sub: SubParsers) -> None:
         "--checkpoint",
         help="exported policy of the SR run (default: the committed fse checkpoint of --world)",
     )
+    add_field(
+        train, "--sweep-frames", TrainBenchConfig, "sweep_frames", type=int, metavar="N",
+        help="random poses at which the map-level env's sweep alone is timed (0: not timed)",
+    )  # fmt: skip
     add_world_argument(train, "house generator", config_default(TrainBenchConfig, "world"))
     train.add_argument("--json", action="store_true", help="print one JSON object")
     train.set_defaults(func=_bench_train)
@@ -205,6 +209,7 @@ def _bench_train(args: argparse.Namespace) -> int:
         world=args.world,
         sr_episodes=args.sr_episodes,
         checkpoint=args.checkpoint,
+        sweep_frames=args.sweep_frames,
     )
     _print(run_train_benchmark(config), args.json)
     return 0

@@ -279,7 +279,7 @@ class MapLevelEnv(GlobalPolicyEnv):
         intrinsics = self.config.agent.processing_intrinsics
         columns = self.map_config.columns or intrinsics.width_px
         camera = self.config.sim.camera
-        self._rays = camera_rays(
+        self.rays = camera_rays(  # one per image column (or ``map_config.columns``)
             intrinsics,
             columns,
             mapper.vision_range_m,
@@ -288,9 +288,9 @@ class MapLevelEnv(GlobalPolicyEnv):
             mapper.max_depth_m,
         )
         self._layers: dict[str, TopDownLayers] = {}
-        self._see_through_ids = tuple(
+        self.see_through_ids = tuple(
             category_id(name) for name in self.map_config.see_through_categories
-        )
+        )  # 1-based category ids
         n = self.coverage.counts.shape[0]
         self._area_m2 = np.zeros((n, n), np.float64)
         self._changed: CellBox | None = None
@@ -336,11 +336,11 @@ class MapLevelEnv(GlobalPolicyEnv):
             (float(start[0]), float(start[2])),
             episode.start_heading_rad,
             pose,
-            self._rays,
+            self.rays,
             self.agent.mapper.global_grid,
             self._projection,
             self.config.mapper.num_categories,
-            open_ids=self._see_through_ids,
+            open_ids=self.see_through_ids,
         )
         if self.agent.state.map_version == 0:  # a new episode: the map was reset
             self._area_m2.fill(0.0)
