@@ -95,6 +95,11 @@ class PerceptionNoiseConfig:
     ``fsenav train --perception-noise`` takes both rates from a ``fsenav seg eval --json``
     output (:meth:`fsenav.perception.seg_train.SegEvalResult.perception_noise`): measured on
     sampled views of houses, not along the agent's path, and one rate for every goal category.
+    The committed segmenter on the zoned tune split: goal miss 0.186, false-positive frames
+    0.158. The second overstates what reaches the map: a frame's false blob is mostly a
+    one-view error that the mapper's ``category_min_frames`` rule drops, while this model's
+    spots persist; matching the false goals per episode on the learned agent's maps is the
+    calibration still to do.
     """
 
     goal_miss_rate: float = 0.0
