@@ -358,6 +358,12 @@ def test_layers_hold_face_lines_and_bases() -> None:
     assert (layers.top_m[i[1], j[1]], layers.base_m[i[1], j[1]]) == (2.0, 0.0)
     assert layers.base_m[i[2], j[2]] == pytest.approx(1.0)
     assert layers.top_m[i[2], j[2]] == pytest.approx(1.6)
+    packed = layers.packed  # the sweep reads each cell's fields side by side
+    np.testing.assert_array_equal(packed[..., 0], layers.top_m)
+    np.testing.assert_array_equal(packed[..., 1], layers.base_m)
+    np.testing.assert_array_equal(packed[..., 2], layers.category)
+    np.testing.assert_array_equal(packed[..., 3], layers.in_house)
+    np.testing.assert_array_equal(packed[..., 4:7], np.moveaxis(layers.face_line, 0, -1))
 
 
 def test_the_underside_of_a_crown_above_the_camera_is_seen() -> None:
