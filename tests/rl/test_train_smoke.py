@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
 import builtins
+import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,12 +14,15 @@ import torch
 from PIL import Image
 
 from fsenav.agent import NavAgent
+from fsenav.cli import main
+from fsenav.cli.train import ppo_overrides
+from fsenav.cli.train import register as register_train
 from fsenav.core.errors import FsenavError
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.checkpoint import PolicyCheckpointError, load_policy
 from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
-from fsenav.rl.train import TrainConfig, TrainError, train
+from fsenav.rl.train import PPOConfig, TrainConfig, TrainError, saved_ppo, train
 
 
 @pytest.fixture(scope="module")
@@ -220,3 +226,35 @@ def test_truncated_or_tampered_resume_zip_gives_one_line_unrun(
     finally:
         venv.close()
     assert not hasattr(builtins, "fsenav_payload_ran")
+
+
+def test_ppo_flags_set_a_fresh_run_and_a_resume_keeps_the_saved_ones(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--n-steps / --minibatches / --learning-rate / --ent-coef replace the preset's fields;
+    with --resume, or with a non-positive step size, they are one-line errors; the PPO settings
+    saved in OUT/config.json are what a resume uses, whatever the preset says."""
+    parser = argparse.ArgumentParser()
+    subs = parser.add_subparsers()
+    register_train(subs)
+    base = ["train", "--method", "fse", "--out", str(tmp_path)]
+    args = parser.parse_args([*base, "--n-steps", "128", "--minibatches", "4"])
+    ppo = ppo_overrides(args, PPOConfig.preset("cpu"))
+    assert (ppo.n_steps, ppo.num_minibatches, ppo.learning_rate) == (128, 4, 2.5e-4)
+    unchanged = parser.parse_args(base)
+    assert ppo_overrides(unchanged, PPOConfig.preset("cpu")) == PPOConfig.preset("cpu")
+    with pytest.raises(FsenavError, match="--n-steps: a resumed run keeps the PPO settings"):
+        ppo_overrides(parser.parse_args([*base, "--n-steps", "64", "--resume"]), ppo)
+    with pytest.raises(FsenavError, match="--learning-rate must be > 0"):
+        ppo_overrides(parser.parse_args([*base, "--learning-rate", "0"]), ppo)
+    assert main([*base, "--preset", "debug", "--ent-coef", "-1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--ent-coef must be >= 0" in err[0]
+    saved = TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path))
+    saved = replace(saved, ppo=replace(saved.ppo, n_steps=7))
+    (tmp_path / "config.json").write_text(json.dumps(saved.to_json()))
+    asked = TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path))
+    assert saved_ppo(asked) == replace(PPOConfig.preset("debug"), n_steps=7)
+    (tmp_path / "config.json").write_text(json.dumps({"ppo": {"n_step": 3}}))
+    with pytest.raises(TrainError, match=r"config\.json: ppo is not a PPOConfig"):
+        saved_ppo(asked)

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
@@ -14,6 +16,7 @@ from fsenav.cli.common import (
     add_floors_argument,
     add_world_argument,
     config_default,
+    config_doc,
     positive_int,
 )
 from fsenav.core.errors import FsenavError
@@ -21,7 +24,7 @@ from fsenav.policy.policy_io import METHODS
 from fsenav.rl.global_env import EnvPreset, EpisodeSourceConfig, GlobalEnvConfig
 from fsenav.rl.imitation import ImitationConfig
 from fsenav.rl.map_env import PerceptionNoiseConfig, check_sim
-from fsenav.rl.train import TrainConfig
+from fsenav.rl.train import PPOConfig, TrainConfig
 from fsenav.sim.houses import world_config
 
 PRESETS: tuple[EnvPreset, ...] = ("paper", "cpu", "debug")
@@ -97,6 +100,17 @@ def register(sub: SubParsers) -> None:
         "--json` output measured (its perception_noise: goal miss rate, false-positive rate); "
         "default: none",
     )
+    ppo = parser.add_argument_group(
+        "PPO settings of a fresh run (default: the preset's; a resumed run keeps its saved ones)"
+    )
+    for flag, name, kind in _PPO_FLAGS:
+        ppo.add_argument(
+            flag,
+            dest=name,
+            type=kind,
+            metavar="N" if kind is positive_int else "VALUE",
+            help=config_doc(PPOConfig, name),
+        )
     add_field(parser, "--device", TrainConfig, "device")
     parser.add_argument(
         "--ray",
@@ -108,6 +122,37 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=_train)
+
+
+_PPO_FLAGS: tuple[tuple[str, str, Callable[[str], Any]], ...] = (
+    ("--n-steps", "n_steps", positive_int),
+    ("--minibatches", "num_minibatches", positive_int),
+    ("--learning-rate", "learning_rate", float),
+    ("--ent-coef", "ent_coef", float),
+)
+"""PPO fields ``fsenav train`` can set over the preset's: ``(flag, field, type)``."""
+
+
+def ppo_overrides(args: argparse.Namespace, preset: PPOConfig) -> PPOConfig:
+    """``preset`` with the PPO flags given on the command line.
+
+    Raises:
+        FsenavError: a PPO flag with ``--resume`` (a resumed run keeps its saved settings), or
+            a non-positive learning rate or negative entropy coefficient (one line).
+    """
+    given = {name: getattr(args, name) for _, name, _ in _PPO_FLAGS}
+    given = {name: value for name, value in given.items() if value is not None}
+    if given and args.resume:
+        flags = ", ".join(flag for flag, name, _ in _PPO_FLAGS if name in given)
+        raise FsenavError(
+            f"{flags}: a resumed run keeps the PPO settings saved in its config.json; "
+            "start a new --out to change them"
+        )
+    if given.get("learning_rate", 1.0) <= 0:
+        raise FsenavError(f"--learning-rate must be > 0, got {given['learning_rate']}")
+    if given.get("ent_coef", 0.0) < 0:
+        raise FsenavError(f"--ent-coef must be >= 0, got {given['ent_coef']}")
+    return replace(preset, **given)
 
 
 def measured_noise(path: Path) -> PerceptionNoiseConfig:
@@ -178,6 +223,7 @@ def _train(args: argparse.Namespace) -> int:
             holdout_split=args.imitation_holdout,
         ),
     )
+    config = replace(config, ppo=ppo_overrides(args, config.ppo))
     if args.perception_noise is not None:
         if sim != "map":
             raise FsenavError("--perception-noise: only the map-level world (--sim map) has it")

@@ -440,6 +440,23 @@ def _check_resume(config: TrainConfig) -> TrainState:
     return TrainState.read(paths["state"])
 
 
+def saved_ppo(config: TrainConfig) -> PPOConfig:
+    """The :class:`PPOConfig` of the run saved in ``config.out`` (a resume keeps its rollout
+    length, minibatches, step size and entropy weight whatever the command line says).
+
+    Raises:
+        TrainError: the saved field does not describe a PPOConfig (one line).
+    """
+    path = _paths(config.out)["config"]
+    saved = json.loads(path.read_text(encoding="utf-8")).get("ppo")
+    if saved is None:
+        return config.ppo
+    try:
+        return PPOConfig(**saved)
+    except TypeError as exc:
+        raise TrainError(f"{path}: ppo is not a PPOConfig ({exc})") from None
+
+
 def saved_map_env(config: TrainConfig) -> MapEnvConfig:
     """The :class:`MapEnvConfig` of the run saved in ``config.out`` (what a resume keeps).
 
@@ -502,7 +519,7 @@ def train(
         raise TrainError(f"{paths['latest']} exists; pass --resume or choose another --out")
     state = _check_resume(config) if resume else TrainState()
     if resume:
-        config = replace(config, map_env=saved_map_env(config))
+        config = replace(config, map_env=saved_map_env(config), ppo=saved_ppo(config))
     config.out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(paths["config"], config.to_json())
     venv = make_vec_env(config, config.seed + 1000 * state.runs, vec_env_cls)
