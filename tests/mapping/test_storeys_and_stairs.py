@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from fsenav.mapping.floors import (
     FloorConfig,
+    flat_cells,
     refine_floor,
+    stairs_and_furniture,
     stairs_cells,
     stairway_cells,
     storey_at,
@@ -137,6 +141,89 @@ def test_stairs_going_down_are_minus_one() -> None:
     assert int((stairs == -1).sum()) == 250 and not (stairs == 1).any()
 
 
+def _bed(rows: int = 50, cols: int = 50) -> np.ndarray:
+    """A bed on the floor: a 0.3 m frame rim round a 0.5 m mattress (rows 6-43, columns
+    6-37: 1.6 x 1.9 m), 0.6 m pillows on columns 38-41 and a 0.8 m headboard on 42-43 (what
+    the homes world's beds look like in surface heights: riser-sized steps to a wide top)."""
+    h = np.zeros((rows, cols), np.float32)
+    h[5:45, 5:45] = 0.3
+    h[6:44, 6:38] = 0.5
+    h[6:44, 38:42] = 0.6
+    h[6:44, 42:44] = 0.8
+    return h
+
+
+def test_a_bed_rising_in_riser_sized_steps_is_furniture_not_stairs() -> None:
+    """The bed is one set of off-floor cells rising 0.8 m from a 0.3 m foot, which the rules
+    of old took for stairs up; its mattress holds 0.4 m flat patches, so it is furniture:
+    no stair cell, every one of its 1,600 cells marked furniture."""
+    h = _bed()
+    assert (stairs_cells(h, np.zeros(h.shape, bool), FloorConfig(flat_patch_cells=100)) == 1).all(
+        where=h > 0
+    )
+    labels, furniture = stairs_and_furniture(h, np.zeros(h.shape, bool), CONFIG)
+    assert not labels.any()
+    assert int(furniture.sum()) == 1600 and np.array_equal(furniture, h > 0)
+
+
+def test_the_highest_tread_seen_from_the_floor_makes_no_flat_patch() -> None:
+    """Four treads of 0.195 m seen from the floor, the fourth (0.78 m) followed by the next
+    riser seen up to 0.8 m only (the rest above the camera's cut, or hidden) and nothing
+    beyond: the fourth tread and that riser make a patch within ``flat_tolerance_m``, but
+    above ``flat_max_m``, so the flight stays stairs (with ``flat_max_m`` 0.9 it would be
+    furniture)."""
+    h = np.full((20, 40), np.nan, np.float32)
+    h[:, :5] = 0.0
+    for k in range(4):
+        h[5:15, 5 + 5 * k : 10 + 5 * k] = 0.195 * (k + 1)
+    h[5:15, 25] = 0.8
+    assert int((stairs_cells(h, np.zeros(h.shape, bool), CONFIG) == 1).sum()) == 210
+    high = FloorConfig(flat_max_m=0.9)
+    assert not stairs_cells(h, np.zeros(h.shape, bool), high).any()
+
+
+def test_an_unseen_cell_breaks_a_flat_patch() -> None:
+    """``flat_seen_share`` 1: a mattress with one unseen cell in every 6 x 6 patch (a grid of
+    holes every fifth row and column) is no longer furniture; ``flat_seen_share`` 0.9
+    tolerates the holes."""
+    h = _bed()
+    h[6:44:5, 6:38:5] = np.nan
+    assert (stairs_cells(h, np.zeros(h.shape, bool), CONFIG) == 1).any()
+    lenient = FloorConfig(flat_seen_share=0.9)
+    assert not stairs_cells(h, np.zeros(h.shape, bool), lenient).any()
+
+
+def test_no_flat_patch_on_a_flight_or_its_high_landing() -> None:
+    """Treads 0.25 m deep (five cells) never hold a 6-cell flat patch, and the landing (a
+    flat 1 x 1 m stretch) is 1.26 m up, beyond ``flat_max_m``: a flight of seven treads,
+    its landing and a second flight are all stairs; the same landing at 0.54 m makes the
+    whole set furniture."""
+    h = np.zeros((30, 80), np.float32)
+    for k in range(7):
+        h[5:25, 5 + 5 * k : 10 + 5 * k] = 0.18 * (k + 1)
+    h[5:25, 40:60] = 1.26
+    for k in range(4):
+        h[5:25, 60 + 5 * k : 65 + 5 * k] = 1.26 + 0.18 * (k + 1)
+    off = np.isfinite(h) & (h > CONFIG.floor_tolerance_m)
+    assert not flat_cells(h, np.isfinite(h), off, CONFIG)[:, :40].any()
+    assert int((stairs_cells(h, np.zeros(h.shape, bool), CONFIG) == 1).sum()) == 20 * 75
+    low = np.zeros((30, 80), np.float32)  # two treads, the landing at 0.54 m, two treads
+    low[5:25, 5:10], low[5:25, 10:15], low[5:25, 15:35] = 0.18, 0.36, 0.54
+    low[5:25, 35:40], low[5:25, 40:45] = 0.72, 0.9
+    assert not stairs_cells(low, np.zeros(h.shape, bool), CONFIG).any()
+
+
+def test_a_marked_cell_makes_its_whole_set_furniture() -> None:
+    """A staircase-like set (the five treads) with one cell the semantic map gives a category
+    is furniture: no stair label, all its 250 cells marked; unmarked, it is stairs."""
+    h = _staircase()
+    marked = np.zeros(h.shape, bool)
+    marked[10, 12] = True
+    labels, furniture = stairs_and_furniture(h, np.zeros(h.shape, bool), CONFIG, marked)
+    assert not labels.any() and int(furniture.sum()) == 250
+    assert int((stairs_cells(h, np.zeros(h.shape, bool), CONFIG) == 1).sum()) == 250
+
+
 def test_stairway_cells_are_the_top_nearest_the_agent() -> None:
     """The top tread (0.9 m, columns 25-29): its four cells nearest the agent at (10, 40), on
     its last column;
@@ -205,9 +292,37 @@ def _flood(
     return component
 
 
-def _sign(values: list[float], config: FloorConfig) -> int:
+def _flat_by_loops(surface_m: np.ndarray, off: np.ndarray, config: FloorConfig) -> np.ndarray:
+    """flat_cells written as plain loops over each cell's patch (scipy's window: ``k // 2``
+    cells before the centre, the rest after)."""
+    height, width = surface_m.shape
+    k = config.flat_patch_cells
+    known = np.isfinite(surface_m)
+    out = np.zeros(off.shape, bool)
+    if min(off.shape) < k:
+        return out
+    for i in range(height):
+        for j in range(width):
+            if not off[i, j] or abs(float(surface_m[i, j])) > config.flat_max_m:
+                continue
+            rows = range(i - k // 2, i - k // 2 + k)
+            cols = range(j - k // 2, j - k // 2 + k)
+            if min(rows) < 0 or min(cols) < 0 or max(rows) >= height or max(cols) >= width:
+                continue
+            patch = [(a, b) for a in rows for b in cols]
+            if any(known[c] and not off[c] for c in patch):
+                continue
+            values = [float(surface_m[c]) for c in patch if off[c]]
+            share = len(values) / (k * k)
+            out[i, j] = share >= config.flat_seen_share - 1e-6 and (
+                max(values) - min(values) <= config.flat_tolerance_m
+            )
+    return out
+
+
+def _sign(values: list[float], config: FloorConfig, furniture: bool = False) -> int:
     lo, hi = min(values), max(values)
-    if len(values) < config.min_cells:
+    if len(values) < config.min_cells or furniture:
         return 0
     if 0 < lo <= config.max_foot_m and hi >= config.min_rise_m:
         return 1
@@ -222,10 +337,12 @@ def _stairs_by_loops(surface_m: np.ndarray, tall: np.ndarray, config: FloorConfi
     off = known & ~tall & (np.abs(np.where(known, surface_m, 0.0)) > config.floor_tolerance_m)
     out = np.zeros(surface_m.shape, np.int8)
     seen = np.zeros(surface_m.shape, bool)
+    flat = _flat_by_loops(surface_m, off, config)
     for start in zip(*np.nonzero(off), strict=True):
         if not seen[start]:
             component = _flood(start, surface_m, off, seen, config.max_riser_m)
-            sign = _sign([float(surface_m[c]) for c in component], config)
+            furniture = any(flat[c] for c in component)
+            sign = _sign([float(surface_m[c]) for c in component], config, furniture)
             for c in component:
                 out[c] = sign
     return out
@@ -233,19 +350,28 @@ def _stairs_by_loops(surface_m: np.ndarray, tall: np.ndarray, config: FloorConfi
 
 def test_stairs_cells_agrees_with_plain_loops_on_random_grids() -> None:
     """On 60 random grids of treads, floor, unseen and tall cells (up to 30 x 30, noisy
-    heights, 1-8 cells a staircase at least), the vectorised stairs_cells labels every cell
-    as the flood fill does, and at least a third of the grids hold stairs."""
+    heights, 1-8 cells a staircase at least, flat patches of 2-4 cells), the vectorised
+    stairs_cells labels every cell as the flood fill does, at least a third of the grids
+    hold stairs and at least a tenth a set that only its flat patch (half the grids get a
+    flat block) makes furniture."""
     rng = np.random.default_rng(7)
     levels = [np.nan, 0.0, 0.05, 0.18, 0.36, 0.54, 0.72, -0.18, -0.36, -0.54, -0.72, 0.9]
     share = [0.2, 0.3, 0.05, 0.07, 0.07, 0.07, 0.07, 0.04, 0.04, 0.04, 0.04, 0.01]
-    with_stairs = 0
+    with_stairs = with_flat = 0
     for _ in range(60):
         height, width = (int(v) for v in rng.integers(1, 31, 2))
         h = rng.choice(levels, size=(height, width), p=share).astype(np.float32)
+        if rng.random() < 0.5:  # a flat block (a furniture top) somewhere
+            i, j, size = (int(v) for v in rng.integers(0, 25, 3) % [height, width, 6])
+            h[i : i + size + 2, j : j + size + 2] = rng.choice([0.36, 0.54])
         h += (rng.normal(0, 0.02, h.shape) * (rng.random(h.shape) < 0.5)).astype(np.float32)
         tall = rng.random(h.shape) < 0.05
-        config = FloorConfig(min_cells=int(rng.integers(1, 9)))
+        config = FloorConfig(
+            min_cells=int(rng.integers(1, 9)), flat_patch_cells=int(rng.integers(2, 5))
+        )
         expected = _stairs_by_loops(h, tall, config)
         assert np.array_equal(stairs_cells(h, tall, config), expected)
         with_stairs += bool(expected.any())
-    assert with_stairs >= 20
+        no_flat = replace(config, flat_patch_cells=100)
+        with_flat += bool((_stairs_by_loops(h, tall, no_flat) != expected).any())
+    assert with_stairs >= 20 and with_flat >= 6

@@ -35,7 +35,11 @@ apart across an unseen one: treads seen at a grazing angle leave gaps) differ by
 ``max_riser_m``, of at least ``min_cells`` cells, starting within ``max_foot_m`` of the
 floor (its first treads may be too close under the camera to be seen) and rising (or
 falling) at least ``min_rise_m``: furniture tops are single levels, stairs climb a riser at
-a time.
+a time. A set holding a *flat* patch (:func:`flat_cells`: a ``flat_patch_cells`` square, heights
+within ``flat_tolerance_m``) at most ``flat_max_m`` from the floor is furniture: a tread
+is shallower than the patch and a landing is higher, while a bed's frame, mattress, pillows
+and headboard rise from the floor in riser-sized steps to a top far wider than a tread (in
+the homes world's two-storey houses beds drew the agent upstairs on the top storey).
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -96,6 +101,23 @@ class FloorConfig:
     would lose their label."""
     min_cells: int = 20
     """Cells a staircase has at least (0.05 m2 at 5 cm)."""
+    flat_patch_cells: int = 6
+    """Side of the square patch of one level that no tread holds, cells (0.3 m at 5 cm;
+    treads are 0.25-0.26 m deep, so the patch spans a riser on any flight; a bed, couch
+    seat or desk top holds one)."""
+    flat_tolerance_m: float = 0.05
+    """Heights of a flat patch lie within this of each other, metres: far less than a riser
+    (0.18-0.196 m); a mattress or a seat is flat to a centimetre or two."""
+    flat_seen_share: float = 1.0
+    """Share of a flat patch's cells that must be seen (the others unseen): all of them, as
+    the highest tread seen from below is followed by unseen cells (the next tread is above
+    the camera) and would otherwise make a flight furniture."""
+    flat_max_m: float = 0.65
+    """Only a flat patch nearer the floor than this makes furniture, metres: beds (0.5 m
+    mattresses, 0.6 m pillows) and seats are lower, and landings (1.26-2.2 m in the toy and
+    homes houses) and the next storey's floor are higher; so is the highest tread seen from
+    the floor (the fourth, 0.72-0.78 m), whose riser, cut at the camera's height (0.83 m),
+    may look nearly level with it."""
     below_camera_margin_m: float = 0.05
     """Surface points are those at least this far below the camera, metres."""
     target_cells: int = 4
@@ -131,7 +153,23 @@ class FloorConfig:
     survey_clearance_m: float = 0.3
     """A survey cell keeps this far from obstacles, metres."""
     survey_turns: int = 12
-    """Turns of the look round on a survey cell (12 x 30 deg: a full circle)."""
+    """Turns of a look round (12 x 30 deg: a full circle): on a survey cell, on the floor of
+    a storey entered for the first time (the flight may arrive facing a wall, the floor
+    going on beside it, unseen), and on the stairs away from a storey with no flight seen
+    onward (a landing whose next flight turns off)."""
+    cue_depth_m: float = 0.2
+    """A point seen this far below the storey's floor, from its floor, marks a *stairwell
+    cue* on its cell, metres: a solid floor hides everything below it, so such points are
+    seen through an opening (from 2-3 m, between the balusters, the stairwell's far wall
+    below the floor line; its treads only from about 1.5 m beside it)."""
+    cue_view_m: float = 1.5
+    """A stairwell goal is a free explored cell this close to a cue, metres (whence the
+    treads can be seen)."""
+    cue_goals: int = 3
+    """Stairwell goals offered per storey at most (each reached one excludes its
+    surroundings and is looked round from)."""
+    look_spot_m: float = 1.0
+    """No look round is begun within this of an earlier one on the same storey, metres."""
 
 
 def storey_at(
@@ -229,14 +267,33 @@ def stairs_cells(
         tall: (H, W) cells that held a vertical face (never stairs).
         config: the thresholds of the module docstring.
     """
+    return stairs_and_furniture(surface_m, tall, config)[0]
+
+
+def stairs_and_furniture(
+    surface_m: NDArray[np.float32],
+    tall: NDArray[np.bool_],
+    config: FloorConfig,
+    marked: NDArray[np.bool_] | None = None,
+) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
+    """:func:`stairs_cells`, and (H, W) bool the cells of sets found to be furniture, which a
+    caller judging part of a map clears wherever they lie (a bed judged stairs from its
+    first, partial view keeps no stair label beyond the part judged again).
+
+    A set is furniture when it holds a flat patch (:func:`flat_cells`) or one of the
+    ``marked`` cells (those the semantic map gives a category): a marked cell joins its
+    neighbours like any other, so the parts of a bed it touches (pillows beside a mattress
+    mapped as bed) go with it rather than standing alone as a flight.
+    """
     known = np.isfinite(surface_m)
     h = np.where(known, surface_m, 0.0)
     off = known & (np.abs(h) > config.floor_tolerance_m) & ~tall
     out = np.zeros(surface_m.shape, np.int8)
+    flat_out = np.zeros(surface_m.shape, bool)
     cells = np.flatnonzero(off)  # row-major: the off-floor cells are few, pairs found on them
     n = len(cells)
     if n == 0:
-        return out
+        return out, flat_out
     height, width = surface_m.shape
     ci, cj = np.divmod(cells, width)
     values = h.reshape(-1)[cells]
@@ -255,16 +312,51 @@ def stairs_cells(
     r, c = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(r), np.int8), (r, c)), shape=(n, n))
     count, labels = connected_components(graph, directed=False)
+    furniture = np.zeros(count, bool)
+    furniture[labels[flat_cells(h, known, off, config).reshape(-1)[cells]]] = True
+    if marked is not None:
+        furniture[labels[marked.reshape(-1)[cells]]] = True
     hi = np.full(count, -np.inf)
     lo = np.full(count, np.inf)
     np.maximum.at(hi, labels, values)
     np.minimum.at(lo, labels, values)
-    big = np.bincount(labels, minlength=count) >= config.min_cells
+    big = (np.bincount(labels, minlength=count) >= config.min_cells) & ~furniture
     up = big & (lo > 0) & (lo <= config.max_foot_m) & (hi >= config.min_rise_m)
     down = big & (hi < 0) & (hi >= -config.max_foot_m) & (lo <= -config.min_rise_m)
     sign = np.where(up, 1, np.where(down, -1, 0)).astype(np.int8)
     out.reshape(-1)[cells] = sign[labels]
-    return out
+    flat_out.reshape(-1)[cells] = furniture[labels]
+    return out, flat_out
+
+
+def flat_cells(
+    heights_m: NDArray[np.floating],
+    known: NDArray[np.bool_],
+    off: NDArray[np.bool_],
+    config: FloorConfig,
+) -> NDArray[np.bool_]:
+    """(H, W) bool: off-floor cells at most ``flat_max_m`` from the floor at the centre of a
+    ``flat_patch_cells`` square whose seen cells are all off-floor, at least
+    ``flat_seen_share`` of it seen, with heights within ``flat_tolerance_m`` (a furniture
+    top; see the module doc). Unseen cells break a patch only below ``flat_seen_share``.
+
+    Args:
+        heights_m: (H, W) heights above the storey's floor (read only where ``off``).
+        known: (H, W) the seen cells.
+        off: (H, W) the seen off-floor, not tall cells (another seen cell breaks a patch).
+        config: the patch, its tolerance, ``flat_seen_share`` and ``flat_max_m``.
+    """
+    k = config.flat_patch_cells
+    if min(off.shape) < k:
+        return np.zeros(off.shape, bool)
+    breaks = known & ~off
+    top = np.where(off, heights_m, np.where(breaks, np.inf, -np.inf))
+    bottom = np.where(off, heights_m, np.where(breaks, -np.inf, np.inf))
+    high = ndimage.maximum_filter(top, size=k, mode="constant", cval=-np.inf)
+    low = ndimage.minimum_filter(bottom, size=k, mode="constant", cval=np.inf)
+    share = ndimage.uniform_filter(off.astype(np.float32), size=k, mode="constant")
+    near = off & (np.abs(np.where(off, heights_m, 0.0)) <= config.flat_max_m)
+    return near & (high - low <= config.flat_tolerance_m) & (share >= config.flat_seen_share - 1e-6)
 
 
 def seen_box(surface_m: NDArray[np.float32]) -> CellBox | None:
@@ -304,8 +396,10 @@ def stairway_cells(
 
 __all__ = [
     "FloorConfig",
+    "flat_cells",
     "refine_floor",
     "seen_box",
+    "stairs_and_furniture",
     "stairs_cells",
     "stairway_cells",
     "storey_at",
