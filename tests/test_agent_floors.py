@@ -283,6 +283,17 @@ def _after(
 ) -> NavAgent:
     """The agent after ``steps`` times ``action`` from ``position`` and ``heading_rad``
     (0 faces -z), having observed every frame on the way."""
+    return _after_actions(scene, position, heading_rad, [action] * steps)
+
+
+def _after_actions(
+    scene: Scene,
+    position: tuple[float, float, float],
+    heading_rad: float,
+    actions: list[Action],
+) -> NavAgent:
+    """The agent after ``actions`` from ``position`` and ``heading_rad`` (0 faces -z),
+    having observed every frame on the way."""
     config = EnvConfig(semantic_sensor=True, camera=CAMERA, elevation_sensor=True)
     start = dataclasses.replace(
         _episodes()[0],
@@ -293,7 +304,7 @@ def _after(
     agent = _agent()
     obs, _ = env.reset()
     agent.reset(seed=0)
-    for _ in range(steps):
+    for action in actions:
         agent.observe(obs)
         agent.decide()
         agent.state.last_action = int(action)
@@ -385,10 +396,11 @@ def test_frontier_agent_climbs_sooner_beside_balustrades(
 def test_stepped_furniture_is_not_stairs() -> None:
     """A stepped piece of furniture on the ground floor (four cabinets, 0.3 m deep, 0.18 to
     0.72 m high, x in [5.5, 6.7], z from 2.4): its surface climbs from the floor a riser at a
-    time, and :func:`fsenav.mapping.floors.stairs_cells` on the surfaces and faces alone
-    takes 500 of its cells for stairs going up. After three observations walking towards it
-    from (6.1, 0, 0.6) the semantic map gives its cells the cabinet category, and the agent
-    knows no stairs at all (no stairway goal)."""
+    time, and :func:`fsenav.mapping.floors.stairs_cells` on the surfaces and faces alone,
+    without the flat-patch rule, takes 500 of its cells for stairs going up (its 0.3 m
+    steps, deeper than a tread, already hold flat patches). After three observations
+    walking towards it from (6.1, 0, 0.6) the semantic map gives its cells the cabinet
+    category, and the agent knows no stairs at all (no stairway goal)."""
     steps = tuple(
         ("cabinet", (5.5, 0.0, 2.4 + 0.3 * k), (6.7, 0.18 * (k + 1), 2.7 + 0.3 * k))
         for k in range(4)
@@ -396,8 +408,79 @@ def test_stepped_furniture_is_not_stairs() -> None:
     scene = two_floor_house(objects=(("tv", (6.8, 2.7, 3.0), (7.6, 3.5, 3.3)), *steps))
     agent = _after(scene, (6.1, 0.0, 0.6), math.pi, Action.MOVE_FORWARD, 3)  # facing +z
     maps = agent.state.storeys[0]
-    surface_only = stairs_cells(maps.surface_m, maps.tall, FloorConfig())
+    no_flat = FloorConfig(flat_patch_cells=10**4)
+    surface_only = stairs_cells(maps.surface_m, maps.tall, no_flat)
     assert int((surface_only == 1).sum()) == 500
+    assert not stairs_cells(maps.surface_m, maps.tall, FloorConfig()).any()
     stairs = agent._stairs_local()
     assert stairs is not None and not stairs.any()
     assert agent._stairway_goal() is None
+
+
+L_SCENE = two_floor_house(
+    shape="L", objects=(("tv", (6.8, 0.0, 3.0), (7.6, 0.8, 3.3)),), stairs=TOY_STAIRS_OPEN
+)
+"""The toy with an L stair: lower flight along +x (x in [1, 3.5]), landing x in [3.5, 4.5]
+at 1.98 m, upper flight along +z (z in [1, 1.75]) to the upper floor; open balustrades."""
+DOWN_THE_UPPER_FLIGHT = [Action.MOVE_FORWARD] * 6
+"""From (4, 2.7, 2.3) facing -z: down the upper flight onto the landing (4, 1.98, 0.55),
+0.72 m below the start, facing the wall z = 0, the lower flight turning off to the left."""
+
+
+def test_on_a_landing_with_no_flight_seen_onward_the_agent_looks_round() -> None:
+    """On the landing (0.72 m below its storey's floor, still its storey) the flight the
+    agent came down by is behind it and no nearer the next storey, and the lower flight is
+    out of view: no onward goal, so it begins a look round there (this decision and 11
+    turns more, the spot recorded) and begins none again within ``look_spot_m``."""
+    agent = _after_actions(L_SCENE, (4.0, 2.7, 2.3), 0.0, DOWN_THE_UPPER_FLIGHT)
+    assert agent.state.storey == 0 and agent._rise_m() == pytest.approx(-0.72, abs=0.01)
+    assert agent._select() is None
+    assert agent.state.look_turns == 11 and len(agent.state.look_spots) == 1
+    assert agent.state.look_spots[0][0] == 0
+    agent.state.look_turns = 0
+    assert not agent._begin_look()
+
+
+def test_after_the_look_round_the_onward_goal_is_on_the_lower_flight() -> None:
+    """Having turned round on the landing, the agent has seen the lower flight (before the
+    look round it had no onward goal): the next goal is stairs down, its cells more than a
+    riser below the landing, the farthest seen."""
+    actions = DOWN_THE_UPPER_FLIGHT + [Action.TURN_LEFT] * 12
+    agent = _after_actions(L_SCENE, (4.0, 2.7, 2.3), 0.0, actions)
+    goal = agent._select()
+    assert goal is not None and goal.kind == "stairs"
+    maps = agent.state.storeys[0]
+    heights = maps.surface_m[goal.cells_global_ij[:, 0], goal.cells_global_ij[:, 1]]
+    assert (heights < -0.72 - 0.18).all()
+
+
+def test_a_stairwell_seen_from_afar_is_a_cue_and_its_goal_is_beside_it() -> None:
+    """Upstairs (3.0, 2.7, 3.5), 2.5 m from the stairwell's open long side, a full turn: no
+    tread is seen (the camera looks at most 31.7 deg down: no stairs known), but between the
+    balusters the depth reaches the stairwell's far side below the floor line: at least 20
+    cue cells, all over the stairwell (z in [0, 1]). The stairwell goal is a free explored
+    cell within ``cue_view_m`` of a cue, nearer the stairwell than the agent (z < 3.5) and
+    beside it (x over the opening, x in [1, 5.25]); a goal counts against ``cue_goals``."""
+    agent = _look_round(OPEN_SCENE, (3.0, 2.7, 3.5))
+    stairs = agent._stairs_local()
+    assert stairs is not None and not stairs.any()
+    maps = agent.state.storeys[0]
+    assert maps.below is not None and int(maps.below.sum()) >= 20
+    grid = agent.mapper.global_grid
+    cue = np.array([grid.ij_to_xy(i, j) for i, j in np.argwhere(maps.below)])
+    cue_xz = np.stack([3.0 - cue[:, 1], 3.5 - cue[:, 0]], axis=1)
+    assert cue_xz[:, 1].min() >= -0.05 and cue_xz[:, 1].max() <= 1.05
+    goal = agent._stairwell_goal()
+    assert goal is not None and goal.kind == "stairwell" and maps.stairwell_goals == 1
+    y_m, x_m = grid.ij_to_xy(*goal.cells_global_ij[0])[::-1]
+    goal_xz = np.array([3.0 - y_m, 3.5 - x_m])
+    assert 1.0 <= goal_xz[0] <= 5.25 and 1.0 <= goal_xz[1] < 3.5
+    assert np.hypot(*(cue_xz - goal_xz).T).min() <= FloorConfig().cue_view_m + 0.05
+
+
+def test_without_a_cue_there_is_no_stairwell_goal() -> None:
+    """On the ground floor (the toy's room beside the flight, 2.6 m from it) nothing is seen
+    below the floor: no cue, no stairwell goal."""
+    agent = _look_round(OPEN_SCENE, (4.0, 0.0, 3.0))
+    assert agent.state.storeys[0].below is None
+    assert agent._stairwell_goal() is None

@@ -87,7 +87,7 @@ from fsenav.mapping.floors import (
     FloorConfig,
     refine_floor,
     seen_box,
-    stairs_cells,
+    stairs_and_furniture,
     stairway_cells,
     storey_at,
     surface_heights,
@@ -204,6 +204,9 @@ class StoreyMaps:
         stairs_floor_m: the storey's floor ``stairs`` was judged against (None = never).
         stairs_box: the cells whose surfaces changed since ``stairs_version`` (the vision
             boxes of the frames fused since, as one rectangle; None = none).
+        below: (G, G) bool stairwell cues: cells where a point was seen more than
+            ``cue_depth_m`` below the floor from the floor.
+        stairwell_goals: stairwell goals chosen on this storey.
     """
 
     mapper: SemanticMapper
@@ -216,6 +219,8 @@ class StoreyMaps:
     stairs_version: int = -1
     stairs_floor_m: float | None = None
     stairs_box: CellBox | None = None
+    below: NDArray[np.bool_] | None = None
+    stairwell_goals: int = 0
 
 
 @dataclass(eq=False)
@@ -269,7 +274,14 @@ class EpisodeState:
         storey_visits: times each storey was entered (the start's counts its start).
         storey_changes: ``(step, storey)`` for each change of storey, ``step`` being the
             decisions taken before the observation that showed it.
-        look_turns: turns left of a look round on a reached survey goal.
+        look_turns: turns left of a look round (on a reached survey goal, on arrival on a
+            new storey, on the stairs with no flight seen onward).
+        look_spots: ``(storey, x, y)`` metres of each look round begun (none is begun
+            within ``look_spot_m`` of an earlier one on the same storey).
+        arrival_look: a storey was entered for the first time and the agent has not yet
+            looked round on its floor.
+        floor_xy: map-frame ``(x, y)`` metres of the last observation on a storey's floor
+            (where the agent last stepped onto stairs from).
         object_goal_memo: ``(map_version, category id, object goal)`` of the last target
             check (the map and the rejections unchanged since, its answer holds).
     """
@@ -307,6 +319,9 @@ class EpisodeState:
     storey_visits: dict[int, int] = field(default_factory=lambda: {0: 1})
     storey_changes: list[tuple[int, int]] = field(default_factory=list)
     look_turns: int = 0
+    look_spots: list[tuple[int, float, float]] = field(default_factory=list)
+    arrival_look: bool = False
+    floor_xy: tuple[float, float] | None = None
     object_goal_memo: tuple[int, int, LongTermGoal | None] | None = None
 
     @classmethod
@@ -650,6 +665,7 @@ class NavAgent:
                 planner.reset(mapper.global_grid)
                 excluded = np.zeros_like(state.excluded_global)
                 state.storeys[storey] = self._storey_maps(mapper, planner, excluded)
+                state.arrival_look = True
             maps = state.storeys[storey]
             self.mapper, self.planner = maps.mapper, maps.planner
             state.excluded_global = maps.excluded_global
@@ -660,26 +676,39 @@ class NavAgent:
             state.goal, state.plan, state.verify_phase, state.context = None, None, None, None
             state.goal_age = 0
         state.elevation_m = elevation_m
+        if abs(elevation_m - state.storey_floors_m[state.storey]) <= floors.floor_tolerance_m:
+            state.floor_xy = (pose.x_m, pose.y_m)
 
     def _stairs_projection(self) -> ProjectionConfig | None:
         """The mapper's projection on stairs: heights above the storey's floor, not the feet
         (the camera ``rise`` higher), and while that floor is a guess the obstacle band
         starting ``floor_search_m`` higher (the floor ahead, seen from the flight, may be that
-        much above the guess); None on the floor (the config's, as without storeys)."""
+        much above the guess); None on a known floor (the config's, as without storeys).
+
+        Within ``floor_tolerance_m`` of a guessed floor the agent may still be on the flight:
+        the homes world's storeys are 2.68-3.18 m apart, so the guess (2.7 m) is often met
+        two risers below the floor, and with the config's band the real floor, 0.36 m up,
+        would be mapped as one wall round the top of the stairs (no frontier beyond it).
+        """
         rise_m, floors = self._rise_m(), self.config.floors
-        if abs(rise_m) <= floors.floor_tolerance_m:
+        guessed = self._floor_guessed()
+        if abs(rise_m) <= floors.floor_tolerance_m and not guessed:
             return None
         base = self.config.mapper.projection
-        state = self.state
-        guess = state.guesses.get(state.storey)
         lowest_m = base.obstacle_min_height_m
-        if guess is not None and state.storey_floors_m[state.storey] == guess[0]:
+        if guessed:
             lowest_m += floors.floor_search_m
         return replace(
             base,
             camera_height_m=base.camera_height_m + rise_m,
             obstacle_min_height_m=min(lowest_m, base.obstacle_max_height_m),
         )
+
+    def _floor_guessed(self) -> bool:
+        """Whether the agent's storey's floor is still the first guess (never walked on)."""
+        state = self.state
+        guess = state.guesses.get(state.storey)
+        return guess is not None and state.storey_floors_m[state.storey] == guess[0]
 
     def _rise_m(self) -> float:
         """The agent's height above its storey's floor (on stairs: not 0), metres."""
@@ -727,6 +756,12 @@ class NavAgent:
         surface_heights(points, camera_m, keep, (i, j), maps.surface_m, maps.tall, floors)
         maps.stairs_box = vision_box(grid, pose, mapper.vision_range_m).union(maps.stairs_box)
         above_m = points.height_m - self.state.storey_floors_m[self.state.storey]
+        if abs(rise_m) <= floors.floor_tolerance_m:  # a stairwell cue, seen from the floor
+            cue = keep & (above_m < -floors.cue_depth_m)
+            if cue.any():
+                if maps.below is None:
+                    maps.below = np.zeros((g, g), bool)
+                maps.below[i[cue], j[cue]] = True
         other = above_m < -floors.min_storey_height_m
         if abs(rise_m) > floors.floor_tolerance_m:
             other |= above_m > floors.min_storey_height_m
@@ -764,12 +799,14 @@ class NavAgent:
 
     def _judge_stairs(self, maps: StoreyMaps, box: CellBox, floor_m: float) -> None:
         """Label the cells of ``box`` in ``maps.stairs``, judged on ``box`` grown by
-        ``stairs_context_m`` (:func:`fsenav.mapping.floors.stairs_cells`).
+        ``stairs_context_m`` (:func:`fsenav.mapping.floors.stairs_and_furniture`).
 
-        Cells the semantic map gives a category are furniture, never stairs (like the tall
-        cells): a couch's seat and arms, a bed's frame, mattress and pillows rise from the
-        floor in steps of a riser's height, and in the homes world's two-storey houses were
-        taken for stairs and sent the agent to them; stairs are structure, of no category.
+        A set of cells touching one the semantic map gives a category, or holding a flat
+        patch, is furniture, never stairs, and loses its labels in the whole grown box: a
+        couch's seat and arms, a bed's frame, mattress and pillows rise from the floor in
+        steps of a riser's height, and in the homes world's two-storey houses were taken for
+        stairs and sent the agent to them (on the top storey too, where no stairs go up);
+        stairs are structure, of no category, and no tread is as wide as a mattress.
         """
         floors = self.config.floors
         grow = math.ceil(floors.stairs_context_m / self.config.mapper.cell_m)
@@ -777,14 +814,25 @@ class NavAgent:
         i0, j0 = max(box.i0 - grow, 0), max(box.j0 - grow, 0)
         i1, j1 = min(box.i1 + grow, g), min(box.j1 + grow, g)
         surface = maps.surface_m[i0:i1, j0:j1] - floor_m
-        not_stairs = maps.tall[i0:i1, j0:j1].copy()
-        off_i, off_j = np.nonzero(np.abs(surface) > floors.floor_tolerance_m)  # NaN: False
+        marked = self._marked(maps, surface, (i0, j0))
+        tall = maps.tall[i0:i1, j0:j1]
+        labels, furniture = stairs_and_furniture(surface, tall, floors, marked)
+        maps.stairs[box.slices] = labels[box.i0 - i0 : box.i1 - i0, box.j0 - j0 : box.j1 - j0]
+        maps.stairs[i0:i1, j0:j1][furniture] = 0  # a bed seen whole: no stair label anywhere
+
+    def _marked(
+        self, maps: StoreyMaps, surface_m: NDArray[np.floating], offset_ij: tuple[int, int]
+    ) -> NDArray[np.bool_]:
+        """Off-floor cells of ``surface_m`` (a crop of the storey's surfaces at ``offset_ij``,
+        heights above its floor) that the semantic map gives a category (furniture)."""
+        marked = np.zeros(surface_m.shape, bool)
+        off_i, off_j = np.nonzero(np.abs(surface_m) > self.config.floors.floor_tolerance_m)
         first = FIRST_CATEGORY_CHANNEL
         categories = maps.mapper.global_map[first : first + maps.mapper.config.num_categories]
         if len(off_i) and len(categories):
-            not_stairs[off_i, off_j] |= categories[:, off_i + i0, off_j + j0].max(axis=0) > 0
-        labels = stairs_cells(surface, not_stairs, floors)
-        maps.stairs[box.slices] = labels[box.i0 - i0 : box.i1 - i0, box.j0 - j0 : box.j1 - j0]
+            i, j = off_i + offset_ij[0], off_j + offset_ij[1]
+            marked[off_i, off_j] = categories[:, i, j].max(axis=0) > 0
+        return marked
 
     def _off_stairs(self, context: GlobalStepContext) -> GlobalStepContext:
         """``context`` with the stairs as obstacles, for the random wander of an explored
@@ -806,7 +854,42 @@ class NavAgent:
         entered = state.storey_changes[-1][0] if state.storey_changes else 0
         if state.step - entered < self.config.floors.new_storey_after_steps:
             return None
-        return self._stairway_goal(limit=1)
+        stairway = self._stairway_goal(limit=1)
+        if stairway is not None or state.storey_visits.get(state.storey - 1, 0) > 0:
+            return stairway
+        return self._stairwell_goal()
+
+    def _stairwell_goal(self) -> LongTermGoal | None:
+        """A free explored cell within ``cue_view_m`` of a stairwell cue, the nearest the
+        agent (None: no cue, ``cue_goals`` chosen already, or no such cell).
+
+        From the upper storey a stairwell's treads are seen only from about 1.5 m beside it
+        (the camera looks at most 31.7 deg down), its far wall below the floor line from
+        2-3 m: the cue, which brings the agent near enough to see the treads (it looks round
+        on arrival) and so the stairs down.
+        """
+        state, floors = self.state, self.config.floors
+        maps = state.storeys[state.storey]
+        if maps.below is None or maps.stairwell_goals >= floors.cue_goals:
+            return None
+        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+        below = maps.below[i0 : i0 + n, j0 : j0 + n]
+        if not below.any():
+            return None
+        explored, obstacle = self._local_masks()
+        cell_m = self.config.mapper.cell_m
+        near = ndimage.distance_transform_edt(~below) * cell_m <= floors.cue_view_m
+        free = explored & ~obstacle & near & ~state.excluded_global[i0 : i0 + n, j0 : j0 + n]
+        stairs = self._stairs_local()
+        if stairs is not None:
+            free &= stairs == 0
+        cells = np.argwhere(free)
+        if len(cells) == 0:
+            return None
+        ai, aj = self.mapper.agent_local_ij()
+        best = cells[np.argmin(np.hypot(cells[:, 0] + 0.5 - ai, cells[:, 1] + 0.5 - aj))]
+        maps.stairwell_goals += 1
+        return LongTermGoal((best + np.array([i0, j0]))[None].astype(np.int64), "stairwell")
 
     def _stairway_goal(self, direction: int = 0, limit: int | None = None) -> LongTermGoal | None:
         """The stair cells farthest from the floor, not excluded (None: no stairs seen);
@@ -840,6 +923,111 @@ class NavAgent:
         if len(cells) == 0:
             return None
         return LongTermGoal(cells + np.array([i0, j0], np.int64), "stairs")
+
+    def _storey_select(self) -> tuple[bool, LongTermGoal | None]:
+        """The storey rules that come before the frontiers: ``(True, goal)`` when one
+        applies (``goal`` None: a look round begun), else ``(False, None)``.
+
+        On the stairs away from the storey: the flight onward, else a look round; on the
+        stairs that brought it to its storey: ahead to the floor; on the floor of a storey
+        entered for the first time, once walked on (the floor no longer a guess): a look
+        round.
+        """
+        state, floors = self.state, self.config.floors
+        rise_m = self._rise_m()
+        if abs(rise_m) > floors.floor_tolerance_m:
+            way = 1 if rise_m > 0 else -1
+            if state.entered_way in (0, way):  # on the stairs away from this storey: go on
+                onward = self._onward_goal(way, rise_m)
+                if onward is not None:
+                    return True, onward
+                if self._begin_look():  # a landing: the next flight may turn off unseen
+                    return True, None
+                along = self._along_goal()  # looked round here: on the way it came
+                if along is not None:
+                    return True, along
+            else:  # on the stairs that brought it here: on to this storey's floor
+                ahead = self._ahead_goal()
+                if ahead is not None:
+                    return True, ahead
+        elif state.arrival_look and not self._floor_guessed():
+            state.arrival_look = False  # on a new storey's floor: see where it goes
+            if self._begin_look():
+                return True, None
+        return False, None
+
+    def _begin_look(self) -> bool:
+        """Begin a look round here (``survey_turns`` turns, this decision's the first) unless
+        one was begun within ``look_spot_m`` on this storey; whether it was begun."""
+        state, floors = self.state, self.config.floors
+        pose = self.mapper.agent_pose
+        for storey, x_m, y_m in state.look_spots:
+            near = math.hypot(pose.x_m - x_m, pose.y_m - y_m) < floors.look_spot_m
+            if storey == state.storey and near:
+                return False
+        state.look_spots.append((state.storey, pose.x_m, pose.y_m))
+        state.look_turns = floors.survey_turns - 1
+        return True
+
+    def _onward_goal(self, way: int, rise_m: float) -> LongTermGoal | None:
+        """On the stairs away from the storey, heading ``way`` (+1 up, -1 down): the stair
+        cells farthest along that lie beyond the agent (None: none seen).
+
+        Two judgements: the storey's stairs (:attr:`StoreyMaps.stairs`) and stairs judged
+        from the agent's own height (``rise_m``), which finds the flight leaving a landing,
+        too far from the storey's floor to be a flight of its own there. Cells no farther
+        from the floor than the agent are left out: the flight it came down by is behind it
+        (once it has passed their farthest seen tread, the storey's stairs would send the
+        agent back up).
+        """
+        state, floors = self.state, self.config.floors
+        mapper_cell_m = self.config.mapper.cell_m
+        maps = state.storeys[state.storey]
+        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+        window = maps.surface_m[i0 : i0 + n, j0 : j0 + n] - state.storey_floors_m[state.storey]
+        stored = self._stairs_local()
+        assert stored is not None
+        marked = self._marked(maps, window, (i0, j0))
+        tall = maps.tall[i0 : i0 + n, j0 : j0 + n]
+        relative, _ = stairs_and_furniture(window - rise_m, tall, floors, marked)
+        stairs = np.where((stored == way) | (relative == way), way, 0).astype(np.int8)
+        beyond = (
+            way * np.where(np.isfinite(window), window, 0.0)
+            > abs(rise_m) + floors.floor_tolerance_m
+        )
+        agent_ij = self.mapper.agent_local_ij()
+        rows, cols = np.ogrid[:n, :n]
+        away_m = np.hypot(rows + 0.5 - agent_ij[0], cols + 0.5 - agent_ij[1]) * mapper_cell_m
+        beyond &= away_m > 2 * floors.stairs_exclusion_m  # not reached where it stands
+        allowed = beyond & ~maps.stairs_excluded[i0 : i0 + n, j0 : j0 + n]
+        cells = stairway_cells(window, stairs, allowed, floors, agent_ij, way)
+        if len(cells) == 0:
+            return None
+        return LongTermGoal(cells + np.array([i0, j0], np.int64), "stairs")
+
+    def _along_goal(self) -> LongTermGoal | None:
+        """On the stairs away from the storey with no flight seen onward and a look round
+        done: the cell ``arrival_ahead_m`` on along the way from where the agent left the
+        floor (:attr:`EpisodeState.floor_xy`) through where it stands (a straight flight goes
+        on; its next treads, right below the camera, may be unseen); None when that cell lies
+        outside the local window, was excluded (reached or unreachable once), or the agent
+        is less than 0.2 m from where it left the floor."""
+        state = self.state
+        if state.floor_xy is None:
+            return None
+        pose, n = self.mapper.agent_pose, self.config.mapper.local_size_cells
+        dx_m, dy_m = pose.x_m - state.floor_xy[0], pose.y_m - state.floor_xy[1]
+        run_m = math.hypot(dx_m, dy_m)
+        if run_m < 0.2:
+            return None
+        ahead_m = self.config.floors.arrival_ahead_m / run_m
+        i, j = self.mapper.local_grid.xy_to_ij(pose.x_m + ahead_m * dx_m, pose.y_m + ahead_m * dy_m)
+        if not (0 <= i < n and 0 <= j < n):
+            return None
+        i0, j0 = self.mapper.local_offset_ij
+        if state.storeys[state.storey].stairs_excluded[i + i0, j + j0]:
+            return None
+        return LongTermGoal(np.array([[i + i0, j + j0]], np.int64), "stairs")
 
     def _ahead_goal(self) -> LongTermGoal | None:
         """The cell ``arrival_ahead_m`` straight ahead, for an agent on the stairs that
@@ -916,18 +1104,13 @@ class NavAgent:
         return LongTermGoal(cells + offset, "object")
 
     def _select(self) -> LongTermGoal | None:
+        """The next exploration goal; None to turn left once (a look round begun, or
+        nothing to head for)."""
         state = self.state
-        rise_m = self._rise_m() if state.storeys else 0.0
-        if abs(rise_m) > self.config.floors.floor_tolerance_m:
-            way = 1 if rise_m > 0 else -1
-            if state.entered_way in (0, way):  # on the stairs away from this storey: go on
-                onward = self._stairway_goal(way)
-                if onward is not None:
-                    return onward
-            else:  # on the stairs that brought it here: on to this storey's floor
-                ahead = self._ahead_goal()
-                if ahead is not None:
-                    return ahead
+        if state.storeys:
+            applies, goal = self._storey_select()
+            if applies:
+                return goal
         early = self._new_storey_goal()
         if early is not None:
             return early
@@ -1114,7 +1297,7 @@ class NavAgent:
                 state.plan = self._plan_towards(state.goal, pose)
                 if state.plan.reached_goal and state.goal.kind != "object":
                     self._exclude(state.goal)  # never chosen again, whoever asks next
-                    if state.goal.kind == "survey":
+                    if state.goal.kind in ("survey", "stairwell"):
                         state.look_turns = self.config.floors.survey_turns
                 return state.plan.action
             except (GoalUnreachableError, EmptyGoalError):
