@@ -347,8 +347,31 @@ def flat_cells(
         config: the patch, its tolerance, ``flat_seen_share`` and ``flat_max_m``.
     """
     k = config.flat_patch_cells
-    if min(off.shape) < k:
-        return np.zeros(off.shape, bool)
+    out = np.zeros(off.shape, bool)
+    rows = np.flatnonzero(off.any(axis=1))
+    if min(off.shape) < k or len(rows) == 0:
+        return out
+    # Only off-floor cells can be flat, and a filter at one reads k // 2 cells round it: the
+    # box of the off-floor cells widened by that is all the filters need (the same result at
+    # a fraction of a judged box's cells; beyond the array's edge both read the constant).
+    cols = np.flatnonzero(off[rows[0] : rows[-1] + 1].any(axis=0))
+    pad = k // 2 + 1
+    box = (
+        slice(max(int(rows[0]) - pad, 0), int(rows[-1]) + pad + 1),
+        slice(max(int(cols[0]) - pad, 0), int(cols[-1]) + pad + 1),
+    )
+    out[box] = _flat_in(heights_m[box], known[box], off[box], config)
+    return out
+
+
+def _flat_in(
+    heights_m: NDArray[np.floating],
+    known: NDArray[np.bool_],
+    off: NDArray[np.bool_],
+    config: FloorConfig,
+) -> NDArray[np.bool_]:
+    """:func:`flat_cells` on one box (the filters over every cell of it)."""
+    k = config.flat_patch_cells
     breaks = known & ~off
     top = np.where(off, heights_m, np.where(breaks, np.inf, -np.inf))
     bottom = np.where(off, heights_m, np.where(breaks, -np.inf, np.inf))
