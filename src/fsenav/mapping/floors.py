@@ -348,17 +348,16 @@ def flat_cells(
     """
     k = config.flat_patch_cells
     out = np.zeros(off.shape, bool)
-    rows = np.flatnonzero(off.any(axis=1))
-    if min(off.shape) < k or len(rows) == 0:
+    held = mask_box(off)
+    if min(off.shape) < k or held is None:
         return out
     # Only off-floor cells can be flat, and a filter at one reads k // 2 cells round it: the
     # box of the off-floor cells widened by that is all the filters need (the same result at
     # a fraction of a judged box's cells; beyond the array's edge both read the constant).
-    cols = np.flatnonzero(off[rows[0] : rows[-1] + 1].any(axis=0))
     pad = k // 2 + 1
     box = (
-        slice(max(int(rows[0]) - pad, 0), int(rows[-1]) + pad + 1),
-        slice(max(int(cols[0]) - pad, 0), int(cols[-1]) + pad + 1),
+        slice(max(held.i0 - pad, 0), held.i1 + pad),
+        slice(max(held.j0 - pad, 0), held.j1 + pad),
     )
     out[box] = _flat_in(heights_m[box], known[box], off[box], config)
     return out
@@ -384,10 +383,15 @@ def _flat_in(
 
 def seen_box(surface_m: NDArray[np.float32]) -> CellBox | None:
     """The smallest box of cells holding every seen (finite) surface; None when none is."""
-    rows = np.flatnonzero(np.isfinite(surface_m).any(axis=1))
+    return mask_box(np.isfinite(surface_m))
+
+
+def mask_box(mask: NDArray[np.bool_]) -> CellBox | None:
+    """The smallest box of cells holding every True cell of ``mask``; None when none is."""
+    rows = np.flatnonzero(mask.any(axis=1))
     if len(rows) == 0:
         return None
-    cols = np.flatnonzero(np.isfinite(surface_m[rows[0] : rows[-1] + 1]).any(axis=0))
+    cols = np.flatnonzero(mask[rows[0] : rows[-1] + 1].any(axis=0))
     return CellBox(int(rows[0]), int(cols[0]), int(rows[-1]) + 1, int(cols[-1]) + 1)
 
 
@@ -420,6 +424,7 @@ def stairway_cells(
 __all__ = [
     "FloorConfig",
     "flat_cells",
+    "mask_box",
     "refine_floor",
     "seen_box",
     "stairs_and_furniture",
