@@ -38,12 +38,13 @@ by the crossing tolerance, corner to corner); a later sample's rows lie under ``
 with ``t' >= t - delta``, and the ceiling's under ``(C - h) / t_prev`` with ``C <= B``: both at
 most the horizon once ``t - t_w >= 2 delta``.
 
-Why a compiled loop (numba): the same rules written as whole-array numpy took 4.8 ms a frame,
-a third of the map-level env's time (160 rays x up to 200 samples, most of them behind walls
-or closed); one pass per ray that stops where the ray does is the rules as stated above and
-costs a fraction of that. Sums are accumulated in ray order, sample order, as ``np.bincount``
-over the rays' samples would: the evidence is bit for bit that of the whole-array version it
-replaced (checked on 2,000 frames of tune houses when it came in).
+Why a compiled loop (numba): the same rules written as whole-array numpy were a third of the
+map-level env's time (160 rays x up to 200 samples, most of them behind walls or closed); one
+pass per ray that stops where the ray does is the rules as stated above and costs a fraction
+of that (``fsenav bench train``'s ``sweep_ms_*``). Sums are accumulated in ray order, sample
+order, as ``np.bincount`` over the rays' samples would, so the evidence matched the
+whole-array version it replaced bit for bit on the frames compared when it came in (a check
+that left with that version; the tests pin the rules' behaviour).
 """
 
 from __future__ import annotations

@@ -152,7 +152,7 @@ class TopDownLayers:
         """(rows, cols, 8) float32 each cell's fields side by side: ``top_m``, ``base_m``,
         ``category``, ``in_house``, the face line's ``nx, nz, d`` and a pad (built once). A ray
         of the map-level sweep reads every field of the cells it crosses: one cache line per
-        cell, where seven arrays cost seven (measured: the sweep's kernel ~2x faster)."""
+        cell, where seven arrays cost seven."""
         rows, cols = self.shape
         out = np.zeros((rows, cols, 8), np.float32)
         out[..., 0] = self.top_m
