@@ -280,12 +280,7 @@ def test_perception_noise_rates_from_the_frame_counts(
     counts = _FrameCounts()
     for k in range(3):
         counts.add(pred[k], label[k])
-    result = replace(
-        iou_from_confusion(np.zeros((K, K), np.int64), counts.frames, counts.false_positive),
-        visible_frames=counts.visible,
-        missed_frames=counts.missed,
-        any_false_positive_frames=counts.any_false_positive,
-    )
+    result = counts.result(np.zeros((K, K), np.int64))
     assert result.perception_noise() == pytest.approx(
         {"goal_miss_rate": 0.5, "false_positive_rate": 1 / 3}
     )

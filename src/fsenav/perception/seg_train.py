@@ -596,6 +596,15 @@ class _FrameCounts:
         for name in missed:
             self.missed[name] += 1
 
+    def result(self, confusion: NDArray[np.int64]) -> SegEvalResult:
+        """The evaluation of these frames whose pixels summed to ``confusion``."""
+        return replace(
+            iou_from_confusion(confusion, self.frames, self.false_positive),
+            visible_frames=self.visible,
+            missed_frames=self.missed,
+            any_false_positive_frames=self.any_false_positive,
+        )
+
 
 def iou_from_confusion(
     confusion: NDArray[np.int64],
@@ -665,10 +674,4 @@ def evaluate(
             pred = predict_labels(scores)
             confusion += confusion_matrix(pred, frames.label[k])
             counts.add(pred, frames.label[k])
-    result = iou_from_confusion(confusion, counts.frames, counts.false_positive)
-    return replace(
-        result,
-        visible_frames=counts.visible,
-        missed_frames=counts.missed,
-        any_false_positive_frames=counts.any_false_positive,
-    )
+    return counts.result(confusion)
