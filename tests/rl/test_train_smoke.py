@@ -241,6 +241,11 @@ def test_ppo_flags_set_a_fresh_run_and_a_resume_keeps_the_saved_ones(
     args = parser.parse_args([*base, "--n-steps", "128", "--minibatches", "4"])
     ppo = ppo_overrides(args, PPOConfig.preset("cpu"))
     assert (ppo.n_steps, ppo.num_minibatches, ppo.learning_rate) == (128, 4, 2.5e-4)
+    assert not ppo.normalize_reward
+    normalized = ppo_overrides(parser.parse_args([*base, "--normalize-reward"]), ppo)
+    assert normalized == replace(ppo, normalize_reward=True)
+    with pytest.raises(FsenavError, match="--normalize-reward: a resumed run keeps"):
+        ppo_overrides(parser.parse_args([*base, "--normalize-reward", "--resume"]), ppo)
     unchanged = parser.parse_args(base)
     assert ppo_overrides(unchanged, PPOConfig.preset("cpu")) == PPOConfig.preset("cpu")
     with pytest.raises(FsenavError, match="--n-steps: a resumed run keeps the PPO settings"):
@@ -258,3 +263,34 @@ def test_ppo_flags_set_a_fresh_run_and_a_resume_keeps_the_saved_ones(
     (tmp_path / "config.json").write_text(json.dumps({"ppo": {"n_step": 3}}))
     with pytest.raises(TrainError, match=r"config\.json: ppo is not a PPOConfig"):
         saved_ppo(asked)
+
+
+def test_normalized_reward_scale_is_saved_and_restored_on_resume(tmp_path: Path) -> None:
+    """--normalize-reward: the checkpoint keeps the running return statistics and a resume
+    scales rewards with them (not with fresh ones); the episode log keeps raw returns."""
+    from fsenav.rl.train import make_vec_env, restore_reward_scale
+
+    cfg = TrainConfig.from_preset(
+        "fse", "debug", frames=100, workers=1, out_dir=str(tmp_path), progress=False, sim="map"
+    )
+    cfg = replace(cfg, ppo=replace(cfg.ppo, normalize_reward=True))
+    train(cfg)
+    doc = json.loads((tmp_path / "checkpoints" / "latest.json").read_text(encoding="utf-8"))
+    scale = doc["reward_scale"]
+    assert scale["count"] > 4 and scale["var"] > 0
+    venv = make_vec_env(cfg, 0)
+    try:
+        assert venv.ret_rms.count < 1  # fresh statistics...
+        restore_reward_scale(venv, scale)
+        assert venv.ret_rms.count == scale["count"]  # ... replaced by the saved ones
+        assert float(venv.ret_rms.var) == pytest.approx(scale["var"])
+    finally:
+        venv.close()
+    resumed = train(replace(cfg, frames=200), resume=True)
+    assert resumed.frames_done >= 200
+    later = json.loads((tmp_path / "checkpoints" / "latest.json").read_text(encoding="utf-8"))
+    assert later["reward_scale"]["count"] > scale["count"]  # continued, not restarted
+    rewards = np.loadtxt(
+        next((tmp_path / "monitor").glob("run000*.csv")), delimiter=",", skiprows=2, usecols=0
+    )
+    assert np.atleast_1d(rewards).size and np.max(np.abs(rewards)) > 0

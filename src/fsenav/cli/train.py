@@ -111,6 +111,13 @@ def register(sub: SubParsers) -> None:
             metavar="N" if kind is positive_int else "VALUE",
             help=config_doc(PPOConfig, name),
         )
+    ppo.add_argument(
+        "--normalize-reward",
+        dest="normalize_reward",
+        action="store_const",
+        const=True,
+        help=config_doc(PPOConfig, "normalize_reward"),
+    )
     add_field(parser, "--device", TrainConfig, "device")
     parser.add_argument(
         "--ray",
@@ -140,10 +147,13 @@ def ppo_overrides(args: argparse.Namespace, preset: PPOConfig) -> PPOConfig:
         FsenavError: a PPO flag with ``--resume`` (a resumed run keeps its saved settings), or
             a non-positive learning rate or negative entropy coefficient (one line).
     """
-    given = {name: getattr(args, name) for _, name, _ in _PPO_FLAGS}
+    names = {name: flag for flag, name, _ in _PPO_FLAGS} | {
+        "normalize_reward": "--normalize-reward"
+    }
+    given = {name: getattr(args, name, None) for name in names}
     given = {name: value for name, value in given.items() if value is not None}
     if given and args.resume:
-        flags = ", ".join(flag for flag, name, _ in _PPO_FLAGS if name in given)
+        flags = ", ".join(flag for name, flag in names.items() if name in given)
         raise FsenavError(
             f"{flags}: a resumed run keeps the PPO settings saved in its config.json; "
             "start a new --out to change them"

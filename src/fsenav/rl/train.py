@@ -44,7 +44,13 @@ import torch
 from sb3_contrib import MaskablePPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
+from stable_baselines3.common.vec_env import (
+    DummyVecEnv,
+    SubprocVecEnv,
+    VecEnv,
+    VecMonitor,
+    VecNormalize,
+)
 from tqdm import tqdm
 
 from fsenav.core.errors import FsenavError
@@ -92,6 +98,11 @@ class PPOConfig:
     """Global steps per env per rollout (paper: 20)."""
     num_minibatches: int = 2
     """Minibatches per epoch (batch = n_steps * workers / num_minibatches)."""
+    normalize_reward: bool = False
+    """Scale rewards by the running standard deviation of the discounted return (SB3's
+    ``VecNormalize``, rewards only; the episode logs keep the raw return). The actor and critic
+    share their trunk and the gradient norm is clipped, so a value loss of ~20 (returns ~10)
+    otherwise outweighs the policy's gradient."""
 
     @classmethod
     def preset(cls, name: Preset) -> PPOConfig:
@@ -227,7 +238,8 @@ default ``SubprocVecEnv`` (``DummyVecEnv`` for one worker), or
 
 def make_vec_env(config: TrainConfig, seed: int, vec_env_cls: VecEnvClass | None = None) -> Any:
     """``VecMonitor(SubprocVecEnv([env] * workers))`` of world ``config.sim``, seeded ``seed + k``
-    (``vec_env_cls`` in place of ``SubprocVecEnv`` when given)."""
+    (``vec_env_cls`` in place of ``SubprocVecEnv`` when given), inside ``VecNormalize`` when
+    :attr:`PPOConfig.normalize_reward`."""
     make = partial(make_env, config.env, config.sim, map_config=config.map_env)
     fns: EnvFactories = [make for _ in range(config.workers)]
     if vec_env_cls is not None:
@@ -240,7 +252,29 @@ def make_vec_env(config: TrainConfig, seed: int, vec_env_cls: VecEnvClass | None
     state = _paths(config.out)
     state["monitor"].mkdir(parents=True, exist_ok=True)
     run = len(list(state["monitor"].glob("run*.monitor.csv")))
-    return VecMonitor(venv, str(state["monitor"] / f"run{run:03d}"), info_keywords=MONITOR_KEYS)
+    monitored = VecMonitor(
+        venv, str(state["monitor"] / f"run{run:03d}"), info_keywords=MONITOR_KEYS
+    )
+    if not config.ppo.normalize_reward:
+        return monitored
+    return VecNormalize(monitored, norm_obs=False, norm_reward=True, gamma=config.ppo.gamma)
+
+
+def reward_scale_state(venv: Any) -> dict[str, float] | None:
+    """The running return statistics of a ``VecNormalize`` venv (``None`` without one)."""
+    if not isinstance(venv, VecNormalize):
+        return None
+    rms = venv.ret_rms
+    return {"mean": float(rms.mean), "var": float(rms.var), "count": float(rms.count)}
+
+
+def restore_reward_scale(venv: Any, saved: dict[str, float] | None) -> None:
+    """Put saved return statistics back into ``venv``'s ``VecNormalize`` (a resume scales
+    rewards as the run did when it stopped)."""
+    if isinstance(venv, VecNormalize) and saved is not None:
+        venv.ret_rms.mean = np.float64(saved["mean"])
+        venv.ret_rms.var = np.float64(saved["var"])
+        venv.ret_rms.count = float(saved["count"])
 
 
 def _new_model(config: TrainConfig, venv: Any) -> Any:
@@ -331,6 +365,9 @@ def save_checkpoint(model: Any, config: TrainConfig, state: TrainState) -> Path:
     ck.mkdir(parents=True, exist_ok=True)
     numbered = ck / f"u{state.updates:06d}.zip"
     doc = {**config.to_json(), "state": asdict(state)}
+    scale = reward_scale_state(model.get_vec_normalize_env())
+    if scale is not None:
+        doc["reward_scale"] = scale
     for target in (paths["latest"], numbered):
         model.save(str(target))
         write_json_atomic(target.with_suffix(".json"), doc)
@@ -382,6 +419,7 @@ def _rebuilt_objects(path: Path, config: TrainConfig, venv: Any) -> dict[str, An
         "clip_range": config.ppo.clip_range,
         "rollout_buffer_class": None,
         "_last_obs": None,
+        "_last_original_obs": None,  # kept by SB3 beside a VecNormalize
         "_last_episode_starts": None,
     }
     objects: dict[str, Any] = {}
@@ -526,6 +564,8 @@ def train(
     try:
         if resume:
             model = load_checkpoint(paths["latest"], config, venv)
+            saved = json.loads(paths["latest"].with_suffix(".json").read_text(encoding="utf-8"))
+            restore_reward_scale(venv, saved.get("reward_scale"))
         else:
             model = _new_model(config, venv)
             if config.imitation.decisions > 0:
