@@ -231,16 +231,18 @@ def test_truncated_or_tampered_resume_zip_gives_one_line_unrun(
 def test_ppo_flags_set_a_fresh_run_and_a_resume_keeps_the_saved_ones(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """--n-steps / --minibatches / --learning-rate / --ent-coef replace the preset's fields;
-    with --resume, or with a non-positive step size, they are one-line errors; the PPO settings
-    saved in OUT/config.json are what a resume uses, whatever the preset says."""
+    """--n-steps / --minibatches / --epochs / --learning-rate / --ent-coef / --normalize-reward
+    replace the preset's fields; with --resume, or with a non-positive step size, they are
+    one-line errors; the PPO settings saved in OUT/config.json are what a resume uses, whatever
+    the preset says."""
     parser = argparse.ArgumentParser()
     subs = parser.add_subparsers()
     register_train(subs)
     base = ["train", "--method", "fse", "--out", str(tmp_path)]
-    args = parser.parse_args([*base, "--n-steps", "128", "--minibatches", "4"])
+    args = parser.parse_args([*base, "--n-steps", "128", "--minibatches", "4", "--epochs", "8"])
     ppo = ppo_overrides(args, PPOConfig.preset("cpu"))
     assert (ppo.n_steps, ppo.num_minibatches, ppo.learning_rate) == (128, 4, 2.5e-4)
+    assert ppo.n_epochs == 8
     assert not ppo.normalize_reward
     normalized = ppo_overrides(parser.parse_args([*base, "--normalize-reward"]), ppo)
     assert normalized == replace(ppo, normalize_reward=True)

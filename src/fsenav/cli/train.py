@@ -135,9 +135,11 @@ _PPO_FLAGS: tuple[tuple[str, str, Callable[[str], Any]], ...] = (
     ("--n-steps", "n_steps", positive_int),
     ("--minibatches", "num_minibatches", positive_int),
     ("--learning-rate", "learning_rate", float),
+    ("--epochs", "n_epochs", positive_int),
     ("--ent-coef", "ent_coef", float),
 )
-"""PPO fields ``fsenav train`` can set over the preset's: ``(flag, field, type)``."""
+"""PPO fields ``fsenav train`` can set over the preset's: ``(flag, field, type)`` (and
+``--normalize-reward``)."""
 
 
 def ppo_overrides(args: argparse.Namespace, preset: PPOConfig) -> PPOConfig:
