@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -111,6 +112,9 @@ from fsenav.verification import (
     confirms,
     view_evidence,
 )
+
+ArrayT = TypeVar("ArrayT", bound=np.generic)
+"""The element type of a grid :meth:`NavAgent._local` views."""
 
 
 @dataclass(frozen=True)
@@ -612,6 +616,12 @@ class NavAgent:
             metres = d
         return remove_flying_pixels(np.where(valid, metres, 0.0), self.config.depth_filter)
 
+    def _local(self, grid: NDArray[ArrayT]) -> NDArray[ArrayT]:
+        """The local window's view of a global-frame grid (the mapper's window moves; storey
+        grids and the exclusion masks stay in the global frame)."""
+        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+        return grid[i0 : i0 + n, j0 : j0 + n]
+
     def _local_masks(self) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """Explored and obstacle cells of the local window; stairs are never obstacles (the
         depth sees their treads rise through the obstacle band, the agent climbs them)."""
@@ -794,8 +804,7 @@ class NavAgent:
                 self._judge_stairs(maps, box, floor_m)
             maps.stairs_floor_m, maps.stairs_box = floor_m, None
             maps.stairs_version = state.map_version
-        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
-        return maps.stairs[i0 : i0 + n, j0 : j0 + n]
+        return self._local(maps.stairs)
 
     def _judge_stairs(self, maps: StoreyMaps, box: CellBox, floor_m: float) -> None:
         """Label the cells of ``box`` in ``maps.stairs``, judged on ``box`` grown by
@@ -872,14 +881,14 @@ class NavAgent:
         maps = state.storeys[state.storey]
         if maps.below is None or maps.stairwell_goals >= floors.cue_goals:
             return None
-        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
-        below = maps.below[i0 : i0 + n, j0 : j0 + n]
+        i0, j0 = self.mapper.local_offset_ij
+        below = self._local(maps.below)
         if not below.any():
             return None
         explored, obstacle = self._local_masks()
         cell_m = self.config.mapper.cell_m
         near = ndimage.distance_transform_edt(~below) * cell_m <= floors.cue_view_m
-        free = explored & ~obstacle & near & ~state.excluded_global[i0 : i0 + n, j0 : j0 + n]
+        free = explored & ~obstacle & near & ~self._local(state.excluded_global)
         stairs = self._stairs_local()
         if stairs is not None:
             free &= stairs == 0
@@ -914,10 +923,10 @@ class NavAgent:
             return None
         direction = ways[0] if len(ways) == 1 else 0
         maps = state.storeys[state.storey]
-        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
-        allowed = ~maps.stairs_excluded[i0 : i0 + n, j0 : j0 + n]
+        i0, j0 = self.mapper.local_offset_ij
+        allowed = ~self._local(maps.stairs_excluded)
         floor_m = state.storey_floors_m[state.storey]
-        window = maps.surface_m[i0 : i0 + n, j0 : j0 + n] - floor_m
+        window = self._local(maps.surface_m) - floor_m
         agent_ij = self.mapper.agent_local_ij()
         cells = stairway_cells(window, stairs, allowed, self.config.floors, agent_ij, direction)
         if len(cells) == 0:
@@ -984,11 +993,11 @@ class NavAgent:
         mapper_cell_m = self.config.mapper.cell_m
         maps = state.storeys[state.storey]
         (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
-        window = maps.surface_m[i0 : i0 + n, j0 : j0 + n] - state.storey_floors_m[state.storey]
+        window = self._local(maps.surface_m) - state.storey_floors_m[state.storey]
         stored = self._stairs_local()
         assert stored is not None
         marked = self._marked(maps, window, (i0, j0))
-        tall = maps.tall[i0 : i0 + n, j0 : j0 + n]
+        tall = self._local(maps.tall)
         relative, _ = stairs_and_furniture(window - rise_m, tall, floors, marked)
         stairs = np.where((stored == way) | (relative == way), way, 0).astype(np.int8)
         beyond = (
@@ -999,7 +1008,7 @@ class NavAgent:
         rows, cols = np.ogrid[:n, :n]
         away_m = np.hypot(rows + 0.5 - agent_ij[0], cols + 0.5 - agent_ij[1]) * mapper_cell_m
         beyond &= away_m > 2 * floors.stairs_exclusion_m  # not reached where it stands
-        allowed = beyond & ~maps.stairs_excluded[i0 : i0 + n, j0 : j0 + n]
+        allowed = beyond & ~self._local(maps.stairs_excluded)
         cells = stairway_cells(window, stairs, allowed, floors, agent_ij, way)
         if len(cells) == 0:
             return None
@@ -1067,7 +1076,7 @@ class NavAgent:
         visited = self.mapper.local_map[self.config.mapper.visited_channel] > 0
         clear_m = ndimage.distance_transform_edt(~obstacle) * cell_m
         free = explored & (clear_m >= floors.survey_clearance_m)
-        free &= ~state.excluded_global[i0 : i0 + n, j0 : j0 + n]
+        free &= ~self._local(state.excluded_global)
         stairs = self._stairs_local()
         if stairs is not None:  # not a place to look round from (see _off_stairs)
             free &= stairs == 0
@@ -1093,8 +1102,7 @@ class NavAgent:
         channel = self.mapper.local_map[map_channel(cat_id)] > 0
         rejected = self.state.rejected_global
         if rejected is not None:  # components that verification rejected are no goal
-            (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
-            channel &= ~rejected[i0 : i0 + n, j0 : j0 + n]
+            channel &= ~self._local(rejected)
         if int(channel.sum()) < self.config.target_min_cells:
             return None
         cells = largest_component_cells(channel)
