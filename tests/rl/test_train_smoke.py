@@ -115,6 +115,46 @@ def test_cli_plot(run_dir: Path, tmp_path: Path) -> None:
         args.func(args)
 
 
+def test_curves_table_summarises_what_the_logs_hold(
+    run_dir: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`fsenav curves --table --json`: the first/last success rates are those of the monitor's
+    episodes and the medians those of the logged updates."""
+    import argparse
+    import csv
+
+    from fsenav.cli import curves as cli_curves
+    from fsenav.rl.curves import read_monitor
+
+    parser = argparse.ArgumentParser()
+    cli_curves.register(parser.add_subparsers())
+    args = parser.parse_args(["curves", str(run_dir), "--table", "--json", "--window", "2"])
+    assert args.func(args) == 0
+    doc = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    episodes = read_monitor(run_dir)
+    assert doc["episodes"] == len(episodes["success"]) > 0
+    assert doc["success_first"] == pytest.approx(np.mean(episodes["success"][:2]))
+    assert doc["success_last"] == pytest.approx(np.mean(episodes["success"][-2:]))
+    kls = []
+    for path in sorted((run_dir / "logs").glob("run*/progress.csv")):
+        with open(path, encoding="utf-8") as f:
+            kls += [
+                float(r["train/approx_kl"]) for r in csv.DictReader(f) if r.get("train/approx_kl")
+            ]
+    assert doc["updates"] == len(kls)  # SB3 writes an update's losses with the next rollout
+    if kls:
+        assert doc["medians"]["approx_kl"] == pytest.approx(np.median(kls[-2:]))
+    else:
+        assert np.isnan(doc["medians"]["approx_kl"])
+    args = parser.parse_args(["curves", str(run_dir), "--table"])
+    assert args.func(args) == 0
+    table = capsys.readouterr().out.strip().splitlines()
+    assert len(table) == 3 and table[2].startswith(f"| {run_dir} |")
+    args = parser.parse_args(["curves", str(run_dir), "--json"])
+    with pytest.raises(FsenavError, match="--json goes with --table"):
+        args.func(args)
+
+
 def test_wrong_method_missing_file_and_foreign_files_raise_one_line(
     run_dir: Path, tmp_path: Path
 ) -> None:

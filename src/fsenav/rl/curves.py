@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -30,6 +31,8 @@ EPISODE_PANELS: tuple[tuple[str, str], ...] = (
 SCALAR_PANELS: tuple[tuple[str, str], ...] = (
     ("train/value_loss", "value loss"),
     ("train/entropy_loss", "entropy loss"),
+    ("train/explained_variance", "explained variance"),
+    ("train/approx_kl", "approximate KL"),
 )
 """Logged per-update scalars drawn as they are, with their panel titles."""
 
@@ -57,6 +60,90 @@ def read_progress(out_dir: Path | str, key: str) -> tuple[NDArray[np.float64], N
                     xs.append(float(row["charts/frames"]))
                     ys.append(float(row[key]))
     return np.array(xs), np.array(ys)
+
+
+SUMMARY_SCALARS: tuple[tuple[str, str], ...] = (
+    ("train/approx_kl", "approx_kl"),
+    ("train/clip_fraction", "clip_fraction"),
+    ("train/explained_variance", "explained_variance"),
+    ("train/value_loss", "value_loss"),
+    ("train/entropy_loss", "entropy_loss"),
+)
+"""Per-update scalars :func:`summarize_run` reports (median over its last updates)."""
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What a training folder's logs say about whether PPO is learning."""
+
+    run: str
+    frames: int
+    """Frames of the finished episodes."""
+    episodes: int
+    updates: int
+    """Updates with logged losses."""
+    success_first: float
+    """Success rate of the first ``window`` episodes."""
+    success_last: float
+    """Success rate of the last ``window`` episodes."""
+    spl_first: float
+    spl_last: float
+    window: int
+    """Episodes (first and last) and updates (last) summarised."""
+    medians: dict[str, float]
+    """Median of each :data:`SUMMARY_SCALARS` over the last ``window`` updates."""
+
+
+def summarize_run(out_dir: Path | str, window: int = 100) -> RunSummary:
+    """Success and SPL of the first and last ``window`` episodes and the medians of PPO's
+    diagnostics over the last ``window`` updates (NaN where a run has none yet)."""
+    ep = read_monitor(out_dir)
+    n = len(ep["success"])
+
+    def mean(values: NDArray[np.float64]) -> float:
+        return float(np.mean(values)) if len(values) else float("nan")
+
+    medians: dict[str, float] = {}
+    updates = 0
+    for key, name in SUMMARY_SCALARS:
+        _, ys = read_progress(out_dir, key)
+        updates = max(updates, len(ys))
+        medians[name] = float(np.median(ys[-window:])) if len(ys) else float("nan")
+    return RunSummary(
+        run=str(out_dir),
+        frames=int(ep["frames"][-1]) if n else 0,
+        episodes=n,
+        updates=updates,
+        success_first=mean(ep["success"][:window]),
+        success_last=mean(ep["success"][-window:]),
+        spl_first=mean(ep["spl"][:window]),
+        spl_last=mean(ep["spl"][-window:]),
+        window=window,
+        medians=medians,
+    )
+
+
+def summary_table(summaries: Sequence[RunSummary]) -> str:
+    """A markdown table of :func:`summarize_run` results, one row per run."""
+    w = summaries[0].window if summaries else 0
+    head = (
+        f"| run | frames | episodes | updates | SR first / last {w} | SPL first / last {w} | "
+        + " | ".join(f"{name} (median, last {w})" for _, name in SUMMARY_SCALARS)
+        + " |"
+    )
+    rows = [head, "|" + "---|" * (6 + len(SUMMARY_SCALARS))]
+    for s in summaries:
+        cells = [
+            s.run,
+            f"{s.frames:,}",
+            str(s.episodes),
+            str(s.updates),
+            f"{s.success_first:.3f} / {s.success_last:.3f}",
+            f"{s.spl_first:.3f} / {s.spl_last:.3f}",
+            *(f"{s.medians[name]:.3g}" for _, name in SUMMARY_SCALARS),
+        ]
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
 
 
 def moving_average(values: NDArray[np.float64], window: int) -> NDArray[np.float64]:
