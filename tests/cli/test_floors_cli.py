@@ -55,3 +55,22 @@ def test_train_on_the_map_level_world_refuses_several_storeys(
     assert main([*args, "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
     assert "--sim render" in err and "\n" not in err
+
+
+@pytest.mark.parametrize(
+    ("extra", "expected"),
+    [
+        (["--sim", "pixels"], "expected one of: map, render"),
+        (["--sim", "map", "--floors", "2", "--world", "homes"], "use --sim render"),
+    ],
+)
+def test_headroom_checks_its_env_before_playing(
+    extra: list[str], expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`headroom --sim`: an unknown env, or the one-storey map-level env asked for two
+    storeys, is exit 2 and one line, and no results file is written."""
+    out = tmp_path / "h.json"
+    assert main(["headroom", "--houses", "1", *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert expected in err and "\n" not in err
+    assert not out.exists()

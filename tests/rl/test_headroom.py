@@ -101,6 +101,25 @@ def test_choosers_play_every_episode(debug_config: GlobalEnvConfig) -> None:
     assert "oracle - top1: SR" in format_table(results)
 
 
+def test_choosers_play_the_map_level_env(debug_config: GlobalEnvConfig) -> None:
+    """sim="map" plays the same episodes in the map-level env (no rendering); an unknown
+    world is refused when the config is made."""
+    from fsenav.rl.map_env import MapLevelEnv, UnknownSimError, make_env
+
+    config = HeadroomConfig(env=debug_config, seed=0, sim="map")
+    env = make_env(config.env, config.sim)
+    assert isinstance(env, MapLevelEnv)
+    try:
+        top1 = play_chooser("top1", config, env=env)
+        n = len(env.sim.episodes)
+    finally:
+        env.close()
+    assert top1.episodes == n and top1.not_top1 == 0.0
+    assert top1.timeouts + top1.wrong_stops == n - round(top1.success * n)
+    with pytest.raises(UnknownSimError, match="expected one of: map, render"):
+        HeadroomConfig(env=debug_config, sim="pixels")
+
+
 def test_unknown_chooser_is_refused(debug_config: GlobalEnvConfig) -> None:
     with pytest.raises(ValueError, match="unknown chooser"):
         play_chooser("best", HeadroomConfig(env=debug_config))  # type: ignore[arg-type]

@@ -62,6 +62,11 @@ def register(sub: SubParsers) -> None:
         help="choosers played in parallel processes",
     )
     add_field(parser, "--seed", HeadroomConfig, "seed", type=int)
+    add_field(
+        parser, "--sim", HeadroomConfig, "sim", metavar="WORLD",
+        help="the env played: render (the rendering env) or map (the map-level training env, "
+        "no rendering: several times cheaper; ground truth only)",
+    )  # fmt: skip
     parser.add_argument("--out", type=Path, help="also write the results here as JSON")
     parser.set_defaults(func=_headroom)
 
@@ -78,8 +83,15 @@ def _headroom(args: argparse.Namespace) -> int:
         format_table,
         headroom_env,
     )
+    from fsenav.rl.map_env import check_sim
     from fsenav.sim.houses import world_config
 
+    sim = check_sim(args.sim)
+    if sim == "map" and args.floors != 1:
+        raise FsenavError(
+            f"--floors {args.floors}: the map-level env (--sim map) draws one storey; "
+            "use --sim render"
+        )
     semexp = args.method == "semexp"
     names = args.choosers or ("random,oracle" if semexp else "top1,random,oracle")
     choosers: tuple[Any, ...] = tuple(c.strip() for c in names.split(",") if c.strip())
@@ -112,6 +124,7 @@ def _headroom(args: argparse.Namespace) -> int:
         env=headroom_env(source, GlobalEnvConfig.preset("cpu", args.method)),
         choosers=choosers,
         seed=args.seed,
+        sim=sim,
         policy_checkpoint=str(args.checkpoint) if args.checkpoint is not None else None,
     )
     started = time.perf_counter()
@@ -125,6 +138,7 @@ def _headroom(args: argparse.Namespace) -> int:
             "world": args.world,
             **({"floors": args.floors} if args.floors != 1 else {}),
             "method": args.method,
+            **({"sim": sim} if sim != "render" else {}),
             "houses": args.houses,
             "episodes_per_house": args.episodes_per_house,
             "seed": args.seed,

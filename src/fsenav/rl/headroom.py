@@ -38,6 +38,7 @@ from fsenav.core.geometry import episodic_to_world
 from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
 from fsenav.policy.policy_io import valid_action_goals
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig, GlobalPolicyEnv
+from fsenav.rl.map_env import check_sim, make_env
 from fsenav.sim.navigability import NavGrid
 
 Chooser = Literal["top1", "random", "oracle", "oracle-path", "policy"]
@@ -57,6 +58,13 @@ class HeadroomConfig:
     valid actions), to set a trained policy beside the fixed choosers."""
     seed: int = 0
     """Seed of the random chooser and of the env resets."""
+    sim: str = "render"
+    """The world played: ``render`` (the rendering env) or ``map`` (the map-level training
+    env, :class:`~fsenav.rl.map_env.MapLevelEnv`: several times cheaper, so a policy trained
+    there is quickly set beside the fixed choosers in the world it learned in)."""
+
+    def __post_init__(self) -> None:
+        check_sim(self.sim)
 
 
 @dataclass(frozen=True)
@@ -177,7 +185,7 @@ def play_chooser(
             config.policy_checkpoint
         )
     own = env is None
-    env = GlobalPolicyEnv(config.env) if env is None else env
+    env = make_env(config.env, config.sim) if env is None else env
     rng = np.random.default_rng(config.seed)
     success, spl, frames = [], [], []
     timeouts = wrong = decisions = not_top1 = 0
