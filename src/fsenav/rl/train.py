@@ -272,8 +272,8 @@ def restore_reward_scale(venv: Any, saved: dict[str, float] | None) -> None:
     """Put saved return statistics back into ``venv``'s ``VecNormalize`` (a resume scales
     rewards as the run did when it stopped)."""
     if isinstance(venv, VecNormalize) and saved is not None:
-        venv.ret_rms.mean = np.float64(saved["mean"])
-        venv.ret_rms.var = np.float64(saved["var"])
+        venv.ret_rms.mean = np.array(saved["mean"], np.float64)
+        venv.ret_rms.var = np.array(saved["var"], np.float64)
         venv.ret_rms.count = float(saved["count"])
 
 
