@@ -9,6 +9,7 @@ import pytest
 
 from fsenav.rl.imitation import ImitationConfig
 from fsenav.rl.train import TrainConfig
+from simple_world import debug_train
 
 
 @pytest.fixture
@@ -17,9 +18,8 @@ def warm_start_config(tmp_path: Path) -> Callable[[int], TrainConfig]:
     oracle warm start of 6 decisions cloned for the given number of epochs."""
 
     def make(epochs: int) -> TrainConfig:
-        return TrainConfig.from_preset(
+        return debug_train(
             "fse",
-            "debug",
             frames=40,
             workers=1,
             out_dir=str(tmp_path),

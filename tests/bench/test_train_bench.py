@@ -9,7 +9,7 @@ from fsenav.bench.train_bench import TrainBenchConfig, run_train_benchmark, succ
 from fsenav.policy.architecture import build_policy
 from fsenav.policy.checkpoint import export_policy
 from fsenav.policy.networks import PolicyNetConfig
-from fsenav.rl.global_env import GlobalEnvConfig
+from simple_world import debug_env
 
 
 def test_a_tiny_train_benchmark_reports_every_figure() -> None:
@@ -25,6 +25,7 @@ def test_a_tiny_train_benchmark_reports_every_figure() -> None:
         speed_decisions=2,
         sr_episodes=0,
         sweep_frames=5,
+        world="simple",
     )
     result = run_train_benchmark(config)
     assert result["fidelity_episodes"] == 1
@@ -48,15 +49,17 @@ def test_a_tiny_train_benchmark_reports_every_figure() -> None:
 
 def test_the_same_checkpoint_runs_whole_episodes_in_both_envs(tmp_path: Path) -> None:
     """An untrained debug-sized fse policy, exported, drives 2 whole debug episodes in each env:
-    the episodes are named, each env reports one 0/1 outcome per episode and their mean."""
-    env = GlobalEnvConfig.preset("debug")
+    the episodes are named, each env reports one 0/1 outcome per episode and their mean; the
+    checkpoint's world is unknown (not a committed one)."""
+    env = debug_env()
     net = PolicyNetConfig.preset("debug")
     io = env.io
     path = tmp_path / "policy.pt"
     export_policy(build_policy(io.observation_space(), io.action_space(), net), io, net, path)
-    config = TrainBenchConfig(preset="debug", sr_episodes=2, checkpoint=str(path))
+    config = TrainBenchConfig(preset="debug", sr_episodes=2, checkpoint=str(path), world="simple")
     result = success_rates(config, env)
     assert result["sr_checkpoint"] == "policy.pt" and len(result["sr_episodes"]) == 2
+    assert result["sr_checkpoint_world"] is None  # not a committed checkpoint
     for name in ("render", "map"):
         outcomes = result[f"{name}_success"]
         assert len(outcomes) == 2 and set(outcomes) <= {0, 1}

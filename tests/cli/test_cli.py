@@ -27,7 +27,8 @@ def _last_json(capsys: pytest.CaptureFixture[str]) -> dict:
 def test_dataset_generate_writes_a_split(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """`dataset generate` writes the top file, one content file per house and the manifest."""
+    """`dataset generate` writes the top file, one content file per house and the manifest;
+    without --world its houses are the default world's, homes (the manifest says so)."""
     code = main(
         [
             "dataset",
@@ -44,16 +45,16 @@ def test_dataset_generate_writes_a_split(
     )
     assert code == 0
     report = _last_json(capsys)
-    assert report["episodes"] == 3
+    assert report["episodes"] == 3 and report["world"] == "homes"
+    assert json.loads((tmp_path / "tune" / "scenes.json").read_text())["world"] == "homes"
     assert (tmp_path / "tune" / "tune.json.gz").exists()
     assert len(list((tmp_path / "tune" / "content").glob("*.json.gz"))) == 1
 
 
 def test_dataset_scenes_exports_glb(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`dataset scenes` writes a .glb and its semantic JSON, which `view --scene` reads."""
-    assert (
-        main(["dataset", "scenes", "--split", "tune", "--houses", "1", "--out", str(tmp_path)]) == 0
-    )
+    args = ["dataset", "scenes", "--split", "tune", "--houses", "1", "--world", "simple"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
     glb = next(tmp_path.glob("*.glb"))
     assert glb.with_suffix(".semantic.json").exists()
     assert main(["view", "--scene", str(glb), "--size", "64x48", "--out", str(tmp_path / "v")]) == 0
@@ -82,11 +83,56 @@ def test_view_of_an_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
 
 
 def test_world_names_of_the_parsers_are_the_generator_worlds() -> None:
-    """The names the --world help lists are exactly the generator's worlds, in its order."""
-    from fsenav.cli.common import WORLD_NAMES
-    from fsenav.sim.houses import WORLDS
+    """The names the --world help lists are exactly the generator's worlds, in its order
+    (the default first, the old name last), and the CLI's default and old name are the
+    generator's."""
+    from fsenav.cli import common
+    from fsenav.sim import houses
 
-    assert tuple(WORLDS) == WORLD_NAMES
+    assert tuple(houses.WORLDS) == common.WORLD_NAMES
+    assert common.WORLD_NAMES[0] == common.DEFAULT_WORLD == houses.DEFAULT_WORLD == "homes"
+    assert common.WORLD_NAMES[-1] == common.LEGACY_WORLD == houses.UNNAMED_WORLD == "default"
+
+
+@pytest.mark.parametrize(
+    ("command", "required"),
+    [
+        (["dataset", "generate"], ["--split", "val", "--houses", "1", "--episodes-per-house", "1"]),
+        (["dataset", "scenes"], []),
+        (["view"], ["--house-seed", "3"]),
+        (["headroom"], []),
+        (["train"], ["--method", "fse"]),
+        (["bench", "sim"], []),
+        (["bench", "train"], []),
+        (["demo"], ["--tour"]),
+    ],
+)
+def test_homes_is_the_default_world_of_every_command(
+    command: list[str], required: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Every command taking --world builds homes houses unless told otherwise, and its help
+    lists homes first and, last, default as the old name of simple."""
+    out = ["--out", "o"] if command[0] != "bench" else []
+    assert build_parser().parse_args([*command, *required, *out]).world == "homes"
+    assert main([*command, "--help"]) == 0
+    after = " ".join(capsys.readouterr().out.split()).split(" --world WORLD ", 1)[1]
+    text = after[: after.index("(default: homes)")]
+    assert text.index("homes") < text.index("simple") < text.index("default (the old name")
+
+
+def test_the_configs_default_to_the_homes_world() -> None:
+    """The library's configs behind those commands name the default world too (one
+    constant), and its committed val split is the default dataset of eval and demo."""
+    from fsenav.bench.train_bench import TrainBenchConfig
+    from fsenav.demo.house_tour import TourConfig
+    from fsenav.eval.runner import DEFAULT_DATASET_DIR, dataset_world
+    from fsenav.rl.global_env import EpisodeSourceConfig
+
+    configs = (EpisodeSourceConfig(), SimBenchConfig(), TrainBenchConfig(), TourConfig())
+    assert {c.world for c in configs} == {"homes"}
+    assert EvalConfig("fse", "val", Path("o")).dataset_dir == DEFAULT_DATASET_DIR
+    assert AgentDemoConfig().dataset_dir == DEFAULT_DATASET_DIR == Path("data/objectnav-homes")
+    assert dataset_world(DATASET.parent / "objectnav-homes", "val") == "homes"
 
 
 def test_view_of_a_zoned_house_and_an_unknown_world(
@@ -224,10 +270,9 @@ def test_demo_tour_writes_video_and_pictures(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """`demo --tour` with a tiny budget writes its video, map and JSON summary."""
-    assert (
-        main(["demo", "--tour", "--size", "64x48", "--max-steps", "12", "--out", str(tmp_path)])
-        == 0
-    )
+    args = ["demo", "--tour", "--world", "simple", "--size", "64x48", "--max-steps", "12"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    assert json.loads((tmp_path / "tour.json").read_text())["world"] == "simple"
     names = {p.name for p in tmp_path.iterdir()}
     assert {"tour.mp4", "tour_map.png", "tour.json"} <= names
 
@@ -251,7 +296,19 @@ def test_demo_records_an_agent_episode(tmp_path: Path, capsys: pytest.CaptureFix
     ("args", "keys"),
     [
         (
-            ["bench", "sim", "--houses", "1", "--frames", "3", "--env-steps", "3", "--json"],
+            [
+                "bench",
+                "sim",
+                "--houses",
+                "1",
+                "--frames",
+                "3",
+                "--env-steps",
+                "3",
+                "--world",
+                "simple",
+                "--json",
+            ],
             {"scene_gen_s", "render_fps_640x480", "render_fps_160x120", "env_steps_per_s_640x480"},
         ),
         (["bench", "policy", "--json"], {"policy_ms", "parameters"}),
@@ -328,11 +385,11 @@ def test_headroom_prints_a_table_and_writes_json(
     and writes both."""
     out = tmp_path / "headroom.json"
     args = ["headroom", "--houses", "1", "--episodes-per-house", "1", "--choosers", "top1"]
-    assert main([*args, "--workers", "1", "--out", str(out)]) == 0
+    assert main([*args, "--world", "simple", "--workers", "1", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "| top1 | 1 |" in printed and "min with 1 worker(s)" in printed
     doc = json.loads(out.read_text())
-    assert doc["world"] == "default" and doc["results"][0]["episodes"] == 1
+    assert doc["world"] == "simple" and doc["results"][0]["episodes"] == 1
     assert doc["workers"] == 1 and doc["seconds"] > 0
 
 
@@ -368,6 +425,7 @@ def test_sigterm_stops_the_command_and_its_workers() -> None:
 
     cmd = [sys.executable, "-c", "from fsenav.cli import run; run()", "headroom"]
     cmd += ["--houses", "3", "--episodes-per-house", "3", "--choosers", "top1,random"]
+    cmd += ["--world", "simple"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60

@@ -16,7 +16,7 @@ def test_cli_floors_outside_homes_is_a_one_line_error(
 ) -> None:
     """Several storeys outside the homes world: exit 2 and one line saying why."""
     args = ["dataset", "generate", "--split", "val", "--houses", "1", "--episodes-per-house"]
-    assert main([*args, "1", "--out", str(tmp_path), "--floors", "2"]) == 2
+    assert main([*args, "1", "--out", str(tmp_path), "--floors", "2", "--world", "simple"]) == 2
     err = capsys.readouterr().err.strip()
     assert "homes world only" in err and "\n" not in err
 
@@ -29,17 +29,17 @@ def test_floors_default_spelled_once() -> None:
 @pytest.mark.parametrize(
     "args",
     [
-        ["view", "--house-seed", "3", "--floors", "2"],
-        ["headroom", "--floors", "2"],
-        ["train", "--method", "fse", "--floors", "2"],
+        ["view", "--house-seed", "3", "--floors", "2", "--world", "simple"],
+        ["headroom", "--floors", "2", "--world", "zoned"],
+        ["train", "--method", "fse", "--floors", "2", "--world", "default"],
         ["train", "--method", "fse", "--floors", "4", "--world", "homes"],
     ],
 )
 def test_view_headroom_and_train_check_floors_before_building(
     args: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """Two storeys in the default world, or four anywhere: exit 2 and one line, before any
-    house is built or anything written."""
+    """Two storeys outside the homes world (also under the simple world's old name), or four
+    anywhere: exit 2 and one line, before any house is built or anything written."""
     assert main([*args, "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
     assert ("homes world only" in err or "1, 2 or 3" in err) and "\n" not in err

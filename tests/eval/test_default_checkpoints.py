@@ -51,7 +51,7 @@ def test_the_zoned_val_split_gets_the_zoned_policy(tmp_path: Path) -> None:
 
 def test_default_world_and_manifest_less_datasets_keep_the_default_policy(tmp_path: Path) -> None:
     (tmp_path / "a").mkdir()
-    write_manifest(tmp_path / "a", {"house_1": 1}, "a", 0)
+    write_manifest(tmp_path / "a", {"house_1": 1}, "a", 0, world="default")
     (tmp_path / "b").mkdir()  # no scenes.json (e.g. a Habitat episode file alone)
     for split in ("a", "b"):
         assert dataset_world(tmp_path, split) == "default"

@@ -21,6 +21,7 @@ from fsenav.policy.policy_io import PolicyIOConfig
 from fsenav.rl.global_env import GlobalEnvConfig
 from fsenav.rl.imitation import DecisionSet, ImitationConfig, clone_policy
 from fsenav.rl.train import TrainConfig, TrainError
+from simple_world import debug_train
 
 IO = PolicyIOConfig(method="fse", local_size_cells=160, pool=4)
 """The debug preset's layout: 24 x 40 x 40 crops, 4 frontier actions."""
@@ -152,7 +153,7 @@ def test_the_head_is_refused_where_there_are_no_frontier_channels() -> None:
     semexp = PolicyIOConfig(method="semexp", local_size_cells=160, pool=4, semexp_grid=8)
     with pytest.raises(FsenavError, match="scores 4 frontiers"):
         build_policy(semexp.observation_space(), semexp.action_space(), NET)
-    base = TrainConfig.from_preset("fse-no-frontier-map", "debug")
+    base = debug_train("fse-no-frontier-map")
     with pytest.raises(TrainError, match="frontier channels"):
         TrainConfig(method=base.method, preset="debug", env=base.env, net=NET)
 

@@ -7,11 +7,12 @@ from collections.abc import Iterator
 import pytest
 
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
+from simple_world import debug_env
 
 
 @pytest.fixture(scope="module")
 def debug_config() -> GlobalEnvConfig:
-    return GlobalEnvConfig.preset("debug", "fse")
+    return debug_env("fse")
 
 
 @pytest.fixture(scope="module")

@@ -22,6 +22,7 @@ from fsenav.rl.headroom import (
     oracle_action,
     play_chooser,
 )
+from simple_world import debug_env, debug_train
 
 
 def test_agent_cell_maps_back_to_its_world_position(fse_env: GlobalPolicyEnv) -> None:
@@ -133,9 +134,9 @@ def test_policy_chooser_plays_an_exported_policy(
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from fsenav.policy.checkpoint import export_policy
-    from fsenav.rl.train import TrainConfig, _new_model
+    from fsenav.rl.train import _new_model
 
-    train_cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    train_cfg = debug_train("fse", workers=1, progress=False)
     venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
     try:
         model = _new_model(train_cfg, venv)
@@ -156,7 +157,7 @@ def test_policy_chooser_plays_an_exported_policy(
 
 @pytest.fixture(scope="module")
 def semexp_env() -> Iterator[GlobalPolicyEnv]:
-    env = GlobalPolicyEnv(GlobalEnvConfig.preset("debug", "semexp"))
+    env = GlobalPolicyEnv(debug_env("semexp"))
     yield env
     env.close()
 

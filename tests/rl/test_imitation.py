@@ -22,6 +22,7 @@ from fsenav.rl.imitation import (
     soft_targets,
 )
 from fsenav.rl.train import TrainConfig, _new_model
+from simple_world import debug_env, debug_train
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +115,7 @@ def test_first_observation_matches_the_env(debug_config: GlobalEnvConfig) -> Non
 def test_cloning_fits_the_labels(debug_config: GlobalEnvConfig, decisions: DecisionSet) -> None:
     """With enough epochs the actor reproduces the oracle's choices on the decisions it was
     fitted to (they are few: it memorises them), well above the always-first-valid rule."""
-    cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    cfg = debug_train("fse", workers=1, progress=False)
     venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
     try:
         model = _new_model(cfg, venv)
@@ -136,7 +137,7 @@ def test_soft_label_cloning_leaves_less_regret_than_the_first_valid_rule(
     the goal than always taking the first valid frontier does."""
     import torch
 
-    cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    cfg = debug_train("fse", workers=1, progress=False)
     venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
     try:
         model = _new_model(cfg, venv)
@@ -247,7 +248,7 @@ def test_semexp_decisions_are_labelled_on_its_goal_grid() -> None:
     """SemExp's oracle labels the valid block nearest the goal; cloned on those decisions its
     actor fits them (memorised: few decisions), and the top-1 figures, meaningless on an
     unranked grid, are left out (nan)."""
-    config = GlobalEnvConfig.preset("debug", "semexp")
+    config = debug_env("semexp")
     env = GlobalPolicyEnv(config)
     try:
         data = collect_decisions(env, 12, oracle_prob=0.5, gamma=0.99, seed=3)
@@ -258,7 +259,7 @@ def test_semexp_decisions_are_labelled_on_its_goal_grid() -> None:
     finite = np.isfinite(data.distances).any(axis=1)
     assert finite.mean() > 0.8
     np.testing.assert_array_equal(np.argmin(data.distances[finite], axis=1), data.label[finite])
-    cfg = TrainConfig.from_preset("semexp", "debug", workers=1, progress=False)
+    cfg = debug_train("semexp", workers=1, progress=False)
     venv = DummyVecEnv([lambda: GlobalPolicyEnv(config)])
     try:
         model = _new_model(cfg, venv)
@@ -277,7 +278,7 @@ def test_tail_holdout_reports_on_the_last_decisions_collected(
     the decisions in collection order (the cloned policy's own choices there, and top-1's)."""
     from fsenav.rl.imitation import policy_choices, score_choices
 
-    cfg = TrainConfig.from_preset("fse", "debug", workers=1, progress=False)
+    cfg = debug_train("fse", workers=1, progress=False)
     venv = DummyVecEnv([lambda: GlobalPolicyEnv(debug_config)])
     try:
         model = _new_model(cfg, venv)

@@ -30,11 +30,12 @@ from fsenav.rl.map_env import (
     make_env,
 )
 from fsenav.rl.sweep import SweepSamples, camera_rays, face_crossing, sweep_frame
-from fsenav.rl.train import TrainConfig, TrainError, _check_resume, saved_map_env
+from fsenav.rl.train import TrainError, _check_resume, saved_map_env
 from fsenav.sim.navigability import NavGrid
 from fsenav.sim.scene import Scene
 from fsenav.sim.top_down import TopDownLayers
 from fsenav.sim.toy_scenes import open_room, walled_room
+from simple_world import debug_train
 
 
 @pytest.fixture(scope="module")
@@ -279,12 +280,12 @@ def test_resuming_a_run_of_the_other_world_is_refused(
     ck.mkdir()
     (ck / "latest.zip").write_bytes(b"")
     (ck / "state.json").write_text(json.dumps({"frames_done": 0}))
-    saved = TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path)).to_json()
+    saved = debug_train("fse", out_dir=str(tmp_path)).to_json()
     del saved["sim"]
     (tmp_path / "config.json").write_text(json.dumps(saved))
     with pytest.raises(TrainError, match="trained with --sim render, not 'map'"):
-        _check_resume(TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path), sim="map"))
-    assert _check_resume(TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path)))
+        _check_resume(debug_train("fse", out_dir=str(tmp_path), sim="map"))
+    assert _check_resume(debug_train("fse", out_dir=str(tmp_path)))
     args = ["train", "--method", "fse", "--preset", "debug", "--out", str(tmp_path)]
     assert main([*args, "--resume", "--sim", "map"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -296,9 +297,8 @@ def test_a_resumed_run_keeps_its_saved_map_env(tmp_path: Path) -> None:
     saved, the default asked: 3); one saved without the near check keeps none; a run saved
     without a MapEnvConfig gets the defaults; a saved one that is not a MapEnvConfig is a
     TrainError naming the file."""
-    config = TrainConfig.from_preset(
+    config = debug_train(
         "fse",
-        "debug",
         out_dir=str(tmp_path),
         sim="map",
         map_env=MapEnvConfig(rebuild_every_steps=3),

@@ -20,6 +20,7 @@ from fsenav.cli import main
 from fsenav.cluster.session import LOCAL, ray_session
 from fsenav.rl.ray_vec_env import RayVecEnv, train_on_ray
 from fsenav.rl.train import TrainConfig, train
+from simple_world import debug_train
 
 
 @pytest.fixture(scope="module")
@@ -62,9 +63,8 @@ def test_actors_step_reset_and_answer_like_dummy_vec_env(local_ray: None) -> Non
 
 
 def _config(out: Path, frames: int) -> TrainConfig:
-    return TrainConfig.from_preset(
+    return debug_train(
         "fse",
-        "debug",
         frames=frames,
         workers=2,
         out_dir=str(out),
@@ -90,6 +90,7 @@ def ray_run(local_ray: None, tmp_path_factory: pytest.TempPathFactory) -> Path:
     (out / "first_run.zip").write_bytes((out / "checkpoints" / "latest.zip").read_bytes())
     args = ["train", "--method", "fse", "--preset", "debug", "--frames", "300", "--workers", "2"]
     args += ["--checkpoint-every", "1", "--no-progress", "--out", str(out), "--resume", "--ray"]
+    args += ["--world", "simple"]  # the run's (a resume keeps its world)
     assert main(args) == 0
     return out
 

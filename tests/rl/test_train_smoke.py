@@ -21,16 +21,16 @@ from fsenav.core.errors import FsenavError
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.checkpoint import PolicyCheckpointError, load_policy
 from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
-from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv
-from fsenav.rl.train import PPOConfig, TrainConfig, TrainError, saved_ppo, train
+from fsenav.rl.global_env import GlobalPolicyEnv
+from fsenav.rl.train import PPOConfig, TrainError, saved_ppo, train
+from simple_world import DEBUG_EPISODES, debug_env, debug_train
 
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("train")
-    cfg = TrainConfig.from_preset(
+    cfg = debug_train(
         "fse",
-        "debug",
         frames=150,
         workers=2,
         out_dir=str(out),
@@ -40,9 +40,8 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     state = train(cfg)
     assert state.frames_done >= 150 and state.updates >= 1
     resumed = train(
-        TrainConfig.from_preset(
+        debug_train(
             "fse",
-            "debug",
             frames=300,
             workers=2,
             out_dir=str(out),
@@ -73,7 +72,7 @@ def test_training_writes_checkpoints_logs_and_export(run_dir: Path) -> None:
 def test_exported_policy_drives_a_learned_selector(run_dir: Path) -> None:
     """LearnedFrontierSelector loads the export and picks a valid frontier from a live context."""
     selector = LearnedFrontierSelector(run_dir / "policy.pt")
-    env = GlobalPolicyEnv(GlobalEnvConfig.preset("debug", "fse"))
+    env = GlobalPolicyEnv(debug_env("fse"))
     env.reset(seed=0)
     ctx = env.agent.global_step_context()
     action = selector.action(ctx)
@@ -185,7 +184,7 @@ def test_wrong_shape_raises_one_line(run_dir: Path, tmp_path: Path) -> None:
 
 def test_fresh_run_refuses_to_overwrite(run_dir: Path) -> None:
     """Starting a new run in a folder with a checkpoint asks for --resume."""
-    cfg = TrainConfig.from_preset("fse", "debug", frames=10, out_dir=str(run_dir))
+    cfg = debug_train("fse", frames=10, out_dir=str(run_dir))
     with pytest.raises(TrainError, match="resume"):
         train(cfg)
 
@@ -221,7 +220,7 @@ def test_resume_loads_what_sb3_loads_without_unpickling(run_dir: Path) -> None:
 
     from fsenav.rl.train import load_checkpoint, make_vec_env
 
-    cfg = TrainConfig.from_preset("fse", "debug", workers=1, out_dir=str(run_dir), progress=False)
+    cfg = debug_train("fse", workers=1, out_dir=str(run_dir), progress=False)
     latest = run_dir / "checkpoints" / "latest.zip"
     venv = make_vec_env(cfg, 0)
     try:
@@ -252,7 +251,7 @@ def test_truncated_or_tampered_resume_zip_gives_one_line_unrun(
     _rewrite_data(latest, window, ep_info_buffer=_Payload())
     foreign = tmp_path / "foreign.zip"
     _rewrite_data(latest, foreign, my_hook=_Payload())
-    cfg = TrainConfig.from_preset("fse", "debug", workers=1, out_dir=str(tmp_path), progress=False)
+    cfg = debug_train("fse", workers=1, out_dir=str(tmp_path), progress=False)
     venv = make_vec_env(cfg, 0)
     vars(builtins).pop("fsenav_payload_ran", None)
     try:
@@ -297,10 +296,10 @@ def test_ppo_flags_set_a_fresh_run_and_a_resume_keeps_the_saved_ones(
     assert main([*base, "--preset", "debug", "--ent-coef", "-1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--ent-coef must be >= 0" in err[0]
-    saved = TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path))
+    saved = debug_train("fse", out_dir=str(tmp_path))
     saved = replace(saved, ppo=replace(saved.ppo, n_steps=7))
     (tmp_path / "config.json").write_text(json.dumps(saved.to_json()))
-    asked = TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path))
+    asked = debug_train("fse", out_dir=str(tmp_path))
     assert saved_ppo(asked) == replace(PPOConfig.preset("debug"), n_steps=7)
     (tmp_path / "config.json").write_text(json.dumps({"ppo": {"n_step": 3}}))
     with pytest.raises(TrainError, match=r"config\.json: ppo is not a PPOConfig"):
@@ -312,8 +311,8 @@ def test_normalized_reward_scale_is_saved_and_restored_on_resume(tmp_path: Path)
     scales rewards with them (not with fresh ones); the episode log keeps raw returns."""
     from fsenav.rl.train import make_vec_env, restore_reward_scale
 
-    cfg = TrainConfig.from_preset(
-        "fse", "debug", frames=100, workers=1, out_dir=str(tmp_path), progress=False, sim="map"
+    cfg = debug_train(
+        "fse", frames=100, workers=1, out_dir=str(tmp_path), progress=False, sim="map"
     )
     cfg = replace(cfg, ppo=replace(cfg.ppo, normalize_reward=True))
     train(cfg)
@@ -336,3 +335,36 @@ def test_normalized_reward_scale_is_saved_and_restored_on_resume(tmp_path: Path)
         next((tmp_path / "monitor").glob("run000*.csv")), delimiter=",", skiprows=2, usecols=0
     )
     assert np.atleast_1d(rewards).size and np.max(np.abs(rewards)) > 0
+
+
+@pytest.mark.parametrize("saved_world", ["default", None])
+def test_a_resume_keeps_the_saved_runs_world(
+    saved_world: str | None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run of generated simple-world houses, saved under the old name ``default`` or
+    before the worlds had names (no ``world``), resumes with --world simple or default; with
+    the new default world, homes, it is a TrainError, and from the CLI exit 2 with one line
+    naming --world simple (it would otherwise go on in other houses)."""
+    from fsenav.rl.train import TrainConfig, _check_resume
+
+    ck = tmp_path / "checkpoints"
+    ck.mkdir()
+    (ck / "latest.zip").write_bytes(b"")
+    (ck / "state.json").write_text(json.dumps({"frames_done": 0}))
+    saved = debug_train("fse", out_dir=str(tmp_path)).to_json()
+    if saved_world is None:
+        del saved["env"]["episodes"]["world"]
+    else:
+        saved["env"]["episodes"]["world"] = saved_world
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    assert _check_resume(debug_train("fse", out_dir=str(tmp_path)))
+    old_name = replace(DEBUG_EPISODES, world="default")
+    assert _check_resume(TrainConfig.from_preset("fse", "debug", old_name, out_dir=str(tmp_path)))
+    homes = TrainConfig.from_preset("fse", "debug", out_dir=str(tmp_path))
+    assert homes.env.episodes.world == "homes"
+    with pytest.raises(TrainError, match="trained in the simple world, not 'homes'"):
+        _check_resume(homes)
+    args = ["train", "--method", "fse", "--preset", "debug", "--out", str(tmp_path), "--resume"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "resume with --world simple" in err[0]

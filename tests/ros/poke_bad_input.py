@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import rospy
-from poke_frames import CAMERA, flat_frame, wait_until
+from poke_frames import CAMERA, SIMPLE, flat_frame, wait_until
 from sensor_msgs.msg import CameraInfo
 
 from fsenav.ros.config import SimNodeConfig
@@ -35,7 +35,7 @@ def _publish_raw(node: SimNode, stamp: rospy.Time, rgb: Any = None, depth: Any =
 
 def main() -> None:
     rospy.init_node("fsenav_poke_bad", anonymous=True)
-    node = SimNode(SimNodeConfig(semantic=True, camera=CAMERA))
+    node = SimNode(SimNodeConfig(semantic=True, camera=CAMERA, dataset_dir=SIMPLE))
     wait_until(
         lambda: node.rgb_pub.get_num_connections() > 0 and node.status.get("target") == "bed"
     )

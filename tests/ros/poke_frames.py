@@ -5,11 +5,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fsenav.core.observations import CameraConfig
+
+SIMPLE = Path(__file__).resolve().parents[2] / "data" / "objectnav"
+"""The simple world's val split the poke scripts play (not the default dataset)."""
 
 CAMERA = CameraConfig(normalize_depth=False).with_size(160, 120)
 """The camera of the node the tests start (``--size 160x120``, depth in metres)."""

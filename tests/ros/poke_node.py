@@ -12,7 +12,7 @@ import json
 
 import numpy as np
 import rospy
-from poke_frames import CAMERA, flat_frame, wait_until
+from poke_frames import CAMERA, SIMPLE, flat_frame, wait_until
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import String
 
@@ -22,7 +22,7 @@ from fsenav.ros.sim import SimNode, camera_info_message
 
 def main() -> None:
     rospy.init_node("fsenav_poke", anonymous=True)
-    node = SimNode(SimNodeConfig(semantic=True, camera=CAMERA))
+    node = SimNode(SimNodeConfig(semantic=True, camera=CAMERA, dataset_dir=SIMPLE))
     wait_until(lambda: node.rgb_pub.get_num_connections() > 0 and bool(node.status))
     wait_until(lambda: node.action_sub.get_num_connections() > 0)
     frames_before = int(node.status["frames"])

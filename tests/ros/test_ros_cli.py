@@ -13,6 +13,8 @@ from fsenav.ros.config import SimNodeConfig
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 
 REPO = Path(__file__).resolve().parents[2]
+SIMPLE = REPO / "data" / "objectnav"
+"""The simple world's val split (not the default dataset): the episode these tests play."""
 
 
 def test_a_word_that_is_not_a_remapping_is_a_one_line_error(
@@ -68,7 +70,8 @@ def test_the_simulator_node_plays_its_noise_preset() -> None:
     camera = SimNodeConfig().camera.with_size(160, 120)
 
     def frames(noise: str) -> list[dict]:
-        env = sim_env(SimNodeConfig(episode=3, noise=noise, camera=camera))
+        config = SimNodeConfig(episode=3, noise=noise, camera=camera, dataset_dir=SIMPLE)
+        env = sim_env(config)
         obs, _ = env.reset(options={"episode_index": 3})
         seen = [obs]
         for _ in range(4):
@@ -77,7 +80,7 @@ def test_the_simulator_node_plays_its_noise_preset() -> None:
         env.close()
         return seen
 
-    exact = ObjectNavEnv.from_dataset(REPO / "data" / "objectnav", "val", EnvConfig(camera=camera))
+    exact = ObjectNavEnv.from_dataset(SIMPLE, "val", EnvConfig(camera=camera))
     first, _ = exact.reset(options={"episode_index": 3})
     exact.close()
     none, depth, drift = frames("none"), frames("depth"), frames("drift")

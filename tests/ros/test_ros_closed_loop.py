@@ -29,6 +29,8 @@ from fsenav.viz.step_log import read_step_log
 if importlib.util.find_spec("rospy") is None:
     pytest.skip("rospy is not importable (run `make setup`)", allow_module_level=True)
 
+SIMPLE = ["--dataset-dir", str(REPO / "data" / "objectnav")]
+"""The simple world's val split, whose episode :data:`EPISODE` these tests pin."""
 EPISODE = 3
 """A short val episode FSE finds with ground-truth semantics at 160x120 (26 steps, with the
 verification before STOP)."""
@@ -84,7 +86,7 @@ def test_the_ros_closed_loop_reproduces_the_in_process_episode(
     """Frames, odometry and the target over a real ROS master, actions back: the episode
     ends as the in-process run does (same 26 actions, same success, SPL and path)."""
     out = run(
-        [*FSENAV, "ros", "sim", "--episode", str(EPISODE), "--semantic", "--size", SIZE],
+        [*FSENAV, "ros", "sim", *SIMPLE, "--episode", str(EPISODE), "--semantic", "--size", SIZE],
         ros_env,
         timeout_s=60,
     )
@@ -105,7 +107,7 @@ def test_a_bag_recorded_by_ros_sim_replays_offline_to_the_live_actions(
     action message per step, its maps and status); ``fsenav replay`` of that bag, without
     ROS, logs the live run's 26 actions step by step."""
     bag = tmp_path / "live.bag"
-    cmd = [*FSENAV, "ros", "sim", "--episode", str(EPISODE), "--semantic", "--size", SIZE]
+    cmd = [*FSENAV, "ros", "sim", *SIMPLE, "--episode", str(EPISODE), "--semantic", "--size", SIZE]
     live = json.loads(run([*cmd, "--record", str(bag)], ros_env, 60).strip().splitlines()[-1])
     assert live["bag"] == str(bag) and len(live["actions"]) == 26
     counts = live["bag_messages"]

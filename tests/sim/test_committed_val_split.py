@@ -53,8 +53,9 @@ def test_goals_and_starts_agree_with_regenerated_houses() -> None:
 
 
 def test_regeneration_reproduces_the_committed_files(tmp_path: Path) -> None:
-    """Running the documented command again for the first house gives the same episodes."""
-    generate_split("val", 1, 20, 0, tmp_path)
+    """Running the documented command again for the first house (in the simple world, which
+    made it: no longer the default) gives the same episodes."""
+    generate_split("val", 1, 20, 0, tmp_path, world="simple")
     name = "content/house_1000000.json.gz"
     fresh = json.loads(gzip.decompress((tmp_path / "val" / name).read_bytes()))
     committed = json.loads(gzip.decompress((DATASET / "val" / name).read_bytes()))

@@ -106,5 +106,5 @@ def test_empty_split_unknown_split_and_unknown_world(tmp_path: Path) -> None:
         split_stats(tmp_path, "empty")
     with pytest.raises(UnknownSplitError, match="found: empty, tune"):
         split_stats(tmp_path, "val")
-    with pytest.raises(UnknownWorldError, match="known: default, large, zoned, simple, homes"):
+    with pytest.raises(UnknownWorldError, match="known: homes, simple, large, zoned, default"):
         split_stats(tmp_path, "tune", world="moon")

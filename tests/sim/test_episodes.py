@@ -239,7 +239,9 @@ def test_scene_loader_regenerates_from_manifest_or_fails(dataset: Path) -> None:
 
 def test_manifest_records_the_world_and_the_loader_uses_it(tmp_path: Path) -> None:
     """A split of the ``large`` world says so in its manifest and its scenes regenerate
-    with the large settings; default-world manifests carry no ``world`` key (unchanged)."""
+    with the large settings; a manifest written under the simple world's old name carries
+    no ``world`` key (as before) and reads back as that name, and one written without a
+    world names the default world, homes."""
     from fsenav.sim.houses import generate_house, world_config
 
     seeds = {"house_1000000": 1_000_000}
@@ -248,6 +250,8 @@ def test_manifest_records_the_world_and_the_loader_uses_it(tmp_path: Path) -> No
     loaded = DatasetSceneLoader(tmp_path, "val")("house_1000000")
     expected = generate_house(1_000_000, world_config("large"))
     assert len(loaded.rooms) == len(expected.rooms) and loaded.objects == expected.objects
-    write_manifest(tmp_path / "train", seeds, "train", 0)
+    write_manifest(tmp_path / "train", seeds, "train", 0, world="default")
     doc = json.loads((tmp_path / "train" / "scenes.json").read_text())
     assert "world" not in doc and read_manifest(tmp_path / "train").world == "default"
+    write_manifest(tmp_path / "tune", seeds, "tune", 0)
+    assert read_manifest(tmp_path / "tune").world == "homes"

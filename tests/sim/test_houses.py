@@ -236,7 +236,7 @@ def test_large_world_builds_bigger_houses_with_more_rooms() -> None:
         assert _footprint_area(big) > _footprint_area(small)
         assert _footprint_area(big) >= 0.85 * large.area_m2[0]  # walls take the rest
         assert {"bed", "toilet", "couch", "tv"} <= {o.category for o in big.objects}
-    known = "default, large, zoned"
+    known = "homes, simple, large, zoned, default"
     with pytest.raises(UnknownWorldError, match=f"unknown world 'moon'; known: {known}"):
         world_config("moon")
 

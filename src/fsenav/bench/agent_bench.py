@@ -22,11 +22,13 @@ from fsenav.agent import NavAgent
 from fsenav.bench.frontier_bench import benchmark_frontier
 from fsenav.bench.mapper_bench import benchmark_mapper
 from fsenav.bench.planner_bench import benchmark_planner
+from fsenav.eval.runner import DEFAULT_DATASET_DIR
 from fsenav.perception.segmenter import GroundTruthSegmenter
 from fsenav.policy.classical import NearestFrontierSelector
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 
-DEFAULT_DATASET = Path(__file__).resolve().parents[3] / "data" / "objectnav"
+DEFAULT_DATASET = Path(__file__).resolve().parents[3] / DEFAULT_DATASET_DIR
+"""The committed dataset ``fsenav eval`` reads, in this checkout whatever the working folder."""
 
 
 @dataclass(frozen=True)

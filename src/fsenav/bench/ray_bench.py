@@ -26,9 +26,10 @@ from typing import Any
 from fsenav.cluster.session import LOCAL
 from fsenav.core.observations import CameraConfig
 from fsenav.eval.ray_runner import run_evaluation_on_ray
-from fsenav.eval.runner import EvalConfig, run_evaluation
+from fsenav.eval.runner import DEFAULT_DATASET_DIR, EvalConfig, run_evaluation
 
-DEFAULT_DATASET = Path(__file__).resolve().parents[3] / "data" / "objectnav"
+DEFAULT_DATASET = Path(__file__).resolve().parents[3] / DEFAULT_DATASET_DIR
+"""The committed dataset ``fsenav eval`` reads, in this checkout whatever the working folder."""
 
 
 @dataclass(frozen=True)

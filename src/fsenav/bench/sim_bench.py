@@ -30,7 +30,7 @@ from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episode_generation import generate_split
 from fsenav.sim.episodes import DatasetSceneLoader, load_split, scene_seeds
 from fsenav.sim.floors import FloorStack
-from fsenav.sim.houses import HouseConfig, generate_house, world_config
+from fsenav.sim.houses import DEFAULT_WORLD, HouseConfig, generate_house, world_config
 from fsenav.sim.renderer import RendererConfig
 
 
@@ -46,7 +46,7 @@ class SimBenchConfig:
     """``env.step`` calls timed at 640x480."""
     seed: int = 0
     """Seed block of the val split's houses."""
-    world: str = "default"
+    world: str = DEFAULT_WORLD
     """The house generator (:data:`fsenav.sim.houses.WORLDS`) whose houses are measured."""
     floors: int = 1
     """Storeys of the measured houses (:attr:`fsenav.sim.houses.HouseConfig.floors`)."""

@@ -55,6 +55,7 @@ from fsenav.policy.checkpoint import LoadedPolicy, load_policy
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv, load_training_episodes
 from fsenav.rl.map_env import MapEnvConfig, MapLevelEnv, make_env
 from fsenav.rl.sweep import sweep_frame
+from fsenav.sim.houses import DEFAULT_WORLD
 
 
 @dataclass(frozen=True)
@@ -86,8 +87,8 @@ class TrainBenchConfig:
     rebuild_near_m: float | None = MapEnvConfig.rebuild_near_m
     """The map-level env's planner rebuilds early on obstacle changes this near the agent
     (:class:`MapEnvConfig`; None: no such check)."""
-    world: str = "default"
-    """House generator."""
+    world: str = DEFAULT_WORLD
+    """House generator (:data:`fsenav.sim.houses.WORLDS`)."""
     sr_episodes: int = 4
     """Whole episodes (the fidelity run's first ones) on which the checkpoint's success rate is
     measured in each env (0: none)."""

@@ -19,9 +19,23 @@ from typing import Any, Final, NoReturn, TypeAlias
 
 from fsenav.core.observations import CameraConfig
 
-WORLD_NAMES: Final[tuple[str, ...]] = ("default", "large", "zoned", "simple", "homes")
+WORLD_NAMES: Final[tuple[str, ...]] = ("homes", "simple", "large", "zoned", "default")
 """The keys of :data:`fsenav.sim.houses.WORLDS`, spelled here so that building the parsers does
 not import the house generator (half a second); a test keeps the two equal."""
+
+DEFAULT_WORLD: Final[str] = "homes"
+""":data:`fsenav.sim.houses.DEFAULT_WORLD`, spelled here for the reason of :data:`WORLD_NAMES`
+(a test keeps the two equal)."""
+
+LEGACY_WORLD: Final[str] = "default"
+""":data:`fsenav.sim.houses.UNNAMED_WORLD`: the old name of ``simple``, still accepted (the
+manifests and runs written before carry it), listed last in help."""
+
+
+def world_names_text() -> str:
+    """The world names as ``--help`` lists them: the default first, the old name marked."""
+    names = [n for n in WORLD_NAMES if n != LEGACY_WORLD]
+    return f"{', '.join(names)}, or {LEGACY_WORLD} (the old name of simple)"
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -127,11 +141,11 @@ def add_field(
 
 
 def add_world_argument(
-    parser: argparse.ArgumentParser, about: str = "house generator", default: str = WORLD_NAMES[0]
+    parser: argparse.ArgumentParser, about: str = "house generator", default: str = DEFAULT_WORLD
 ) -> None:
-    """``--world NAME`` (default: the first world, or a config's); the command checks the name
-    with :func:`fsenav.sim.houses.world_config`, whose error lists the known ones."""
-    parser.add_argument("--world", default=default, help=f"{about}: {', '.join(WORLD_NAMES)}")
+    """``--world NAME`` (default: :data:`DEFAULT_WORLD`, or a config's); the command checks the
+    name with :func:`fsenav.sim.houses.world_config`, whose error lists the known ones."""
+    parser.add_argument("--world", default=default, help=f"{about}: {world_names_text()}")
 
 
 DEFAULT_FLOORS: Final[int] = 1

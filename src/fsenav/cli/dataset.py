@@ -11,11 +11,11 @@ from tqdm import tqdm
 
 from fsenav.cli.commands import command_help
 from fsenav.cli.common import (
-    WORLD_NAMES,
     SubParsers,
     add_floors_argument,
     add_world_argument,
     positive_int,
+    world_names_text,
 )
 
 
@@ -56,8 +56,7 @@ def register(sub: SubParsers) -> None:
     )
     stats.add_argument(
         "--world",
-        help=f"regenerate the houses in this world instead of the manifest's: "
-        f"{', '.join(WORLD_NAMES)}",
+        help=f"regenerate the houses in this world instead of the manifest's: {world_names_text()}",
     )
     stats.add_argument("--json", action="store_true", help="print the figures as one JSON line")
     stats.set_defaults(func=_stats)

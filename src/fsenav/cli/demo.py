@@ -12,7 +12,15 @@ import json
 from pathlib import Path
 
 from fsenav.cli.commands import command_help
-from fsenav.cli.common import SubParsers, add_field, camera_size_text, positive_int, resolution
+from fsenav.cli.common import (
+    SubParsers,
+    add_field,
+    add_world_argument,
+    camera_size_text,
+    config_default,
+    positive_int,
+    resolution,
+)
 from fsenav.cli.evaluate import (
     add_agent_arguments,
     add_noise_argument,
@@ -48,6 +56,7 @@ def register(sub: SubParsers) -> None:
     )
     parser.add_argument("--tour", action="store_true", help="an oracle tour of a house instead")
     add_field(parser, "--house-seed", TourConfig, "house_seed", type=int)
+    add_world_argument(parser, "house generator of --tour", config_default(TourConfig, "world"))
     add_field(parser, "--max-steps", TourConfig, "max_steps", type=positive_int)
     parser.set_defaults(func=_demo)
 
@@ -57,7 +66,9 @@ def _demo(args: argparse.Namespace) -> int:
     if args.tour:
         from fsenav.demo.house_tour import record_tour
 
-        tour = TourConfig(house_seed=args.house_seed, camera=camera, max_steps=args.max_steps)
+        tour = TourConfig(
+            house_seed=args.house_seed, world=args.world, camera=camera, max_steps=args.max_steps
+        )
         print(json.dumps(record_tour(args.out, tour)))
         return 0
     from fsenav.demo.agent_demo import run_agent_demo

@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from fsenav.core.observations import CameraConfig
 from fsenav.io.atomic import write_json_atomic
-from fsenav.sim.houses import generate_house
+from fsenav.sim.houses import DEFAULT_WORLD, generate_house, world_config
 from fsenav.sim.kinematics import Action, AgentState, step_agent
 from fsenav.sim.navigability import NavGrid, NoNavigableTargetError
 from fsenav.sim.oracle import oracle_action
@@ -36,6 +36,8 @@ class TourConfig:
 
     house_seed: int = 1_000_000
     """Generator seed of the house (the first house of the val split's seed range)."""
+    world: str = DEFAULT_WORLD
+    """House generator (:data:`fsenav.sim.houses.WORLDS`) of the house."""
     camera: CameraConfig = field(default_factory=CameraConfig)
     """The camera of the frames (Habitat's 640x480 by default)."""
     max_steps: int = 400
@@ -98,7 +100,7 @@ def record_tour(out_dir: Path, config: TourConfig = TourConfig()) -> dict[str, A
     Returns:
         A summary (also written to ``out_dir/tour.json``).
     """
-    scene = generate_house(config.house_seed)
+    scene = generate_house(config.house_seed, world_config(config.world))
     grid = NavGrid.from_scene(scene)
     with Renderer(RendererConfig(config.camera)) as r:
         r.load_scene(scene)
@@ -122,6 +124,7 @@ def record_tour(out_dir: Path, config: TourConfig = TourConfig()) -> dict[str, A
     )
     summary = {
         "scene_id": scene.scene_id,
+        "world": config.world,
         "rooms": len(scene.rooms),
         "objects": len(scene.objects),
         "rooms_visited": visited,

@@ -64,12 +64,14 @@ from fsenav.eval.report import (
 from fsenav.io.atomic import write_json_atomic, write_text_atomic
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episodes import EpisodeFileError, load_split, read_manifest, split_dir
+from fsenav.sim.houses import UNNAMED_WORLD
 from fsenav.sim.noise import NoiseConfig, noise_preset
 from fsenav.verification import Verdict
 from fsenav.viz.agent_view import EpisodeRecorder
 
-DEFAULT_DATASET_DIR = Path("data/objectnav")
-"""Where a bare split name (``--split val``) is looked up: the committed dataset."""
+DEFAULT_DATASET_DIR = Path("data/objectnav-homes")
+"""Where a bare split name (``--split val``) is looked up: the committed dataset of the default
+world (:data:`fsenav.sim.houses.DEFAULT_WORLD`); ``data/objectnav`` holds the simple world's."""
 
 EPISODES_FILE = "episodes.jsonl"
 SUMMARY_FILE = "summary.json"
@@ -153,11 +155,12 @@ def resolve_split(split: str, dataset_dir: Path) -> tuple[Path, str]:
 
 
 def dataset_world(dataset_dir: Path, split: str) -> str:
-    """The house generator (world) a split's scene manifest names; ``default`` without one."""
+    """The house generator (world) a split's scene manifest names; without one
+    :data:`~fsenav.sim.houses.UNNAMED_WORLD` (such splits were written by the simple world)."""
     try:
         return read_manifest(split_dir(dataset_dir, split)).world
     except EpisodeFileError:
-        return "default"
+        return UNNAMED_WORLD
 
 
 def resolve_checkpoint(config: EvalConfig, dataset_dir: Path, split: str) -> Path | None:

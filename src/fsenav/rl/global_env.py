@@ -43,7 +43,7 @@ from fsenav.sim import episodes as ep
 from fsenav.sim.env import EnvConfig, FrameRenderer, ObjectNavEnv
 from fsenav.sim.episode_generation import generate_scene_episodes
 from fsenav.sim.episodes import ObjectNavEpisode, UnknownSceneError, scene_name_of
-from fsenav.sim.houses import generate_house, world_config
+from fsenav.sim.houses import DEFAULT_WORLD, generate_house, world_config
 from fsenav.sim.scene import Scene
 from fsenav.verification import VerifyConfig
 
@@ -70,7 +70,7 @@ class EpisodeSourceConfig:
     """Episodes asked per generated house."""
     seed: int = 0
     """Block of house seeds within the split (``fsenav.sim.episodes.scene_seeds``)."""
-    world: str = "default"
+    world: str = DEFAULT_WORLD
     """House generator (:data:`fsenav.sim.houses.WORLDS`) when generating; a dataset folder's
     manifest names its own."""
     floors: int = 1
@@ -160,7 +160,7 @@ class _HouseLoader:
     """``scene_id -> Scene`` regenerating procedural houses from their seeds (picklable)."""
 
     def __init__(
-        self, seeds_by_name: dict[str, int], world: str = "default", floors: int = 1
+        self, seeds_by_name: dict[str, int], world: str = DEFAULT_WORLD, floors: int = 1
     ) -> None:
         self.seeds_by_name = seeds_by_name
         self.world = world

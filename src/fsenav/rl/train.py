@@ -63,6 +63,7 @@ from fsenav.rl.curves import plot_learning_curves
 from fsenav.rl.global_env import EpisodeSourceConfig, GlobalEnvConfig
 from fsenav.rl.imitation import ImitationConfig, warm_start
 from fsenav.rl.map_env import MapEnvConfig, PerceptionNoiseConfig, check_sim, make_env
+from fsenav.sim.houses import UNNAMED_WORLD, canonical_world
 
 Preset = Literal["paper", "cpu", "debug"]
 MONITOR_KEYS = ("success", "spl", "episode_frames")
@@ -475,7 +476,22 @@ def _check_resume(config: TrainConfig) -> TrainState:
     if bool(saved.get("net", {}).get("context_radii")) != bool(config.net.context_radii):
         flag = "with" if saved["net"]["context_radii"] else "without"
         raise TrainError(f"{paths['config']}: the run was made {flag} --candidate-context")
+    _check_resume_world(saved, config, paths["config"])
     return TrainState.read(paths["state"])
+
+
+def _check_resume_world(saved: dict[str, Any], config: TrainConfig, path: Path) -> None:
+    """A resume of generated houses keeps the saved run's world: the default world changed
+    (simple, then homes), and a run saved without a world name is the simple world's."""
+    saved_episodes = saved.get("env", {}).get("episodes", {})
+    if saved_episodes.get("dataset_dir") is not None or config.env.episodes.dataset_dir:
+        return  # a dataset folder's manifest names its own world
+    saved_world = str(saved_episodes.get("world", UNNAMED_WORLD))
+    if canonical_world(saved_world) != canonical_world(config.env.episodes.world):
+        raise TrainError(
+            f"{path}: the run was trained in the {canonical_world(saved_world)} world, not "
+            f"{config.env.episodes.world!r}; resume with --world {canonical_world(saved_world)}"
+        )
 
 
 def saved_ppo(config: TrainConfig) -> PPOConfig:

@@ -45,7 +45,7 @@ from fsenav.sim.episodes import (
 )
 from fsenav.sim.floors import FloorStack, StackDistanceField
 from fsenav.sim.gltf_io import save_scene
-from fsenav.sim.houses import HouseConfig, generate_house, world_config
+from fsenav.sim.houses import DEFAULT_WORLD, HouseConfig, generate_house, world_config
 from fsenav.sim.navigability import NavDistanceField, NavGrid, NavGridConfig, NoNavigableTargetError
 from fsenav.sim.scene import ObjectInstance, Scene
 
@@ -510,7 +510,7 @@ def generate_split(
     config: EpisodeGenConfig = EpisodeGenConfig(),
     progress: ProgressFn | None = None,
     scene_factory: Callable[[int, str], Scene] | None = None,
-    world: str = "default",
+    world: str = DEFAULT_WORLD,
     floors: int = 1,
 ) -> SplitSummary:
     """Generate a split's houses and ObjectNav-v1 episode files under ``out_dir``.

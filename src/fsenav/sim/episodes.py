@@ -42,7 +42,13 @@ from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import quaternion_to_heading
 from fsenav.io.atomic import write_json_atomic
 from fsenav.sim.gltf_io import load_scene
-from fsenav.sim.houses import GENERATOR_VERSION, generate_house, world_config
+from fsenav.sim.houses import (
+    DEFAULT_WORLD,
+    GENERATOR_VERSION,
+    UNNAMED_WORLD,
+    generate_house,
+    world_config,
+)
 from fsenav.sim.scene import Scene
 
 SPLIT_SEED_BASES: Final[dict[str, int]] = {
@@ -519,7 +525,8 @@ class SceneManifest:
         scenes_dir: folder of the ``.glb`` files (absolute, resolved on read).
         generator_version: :data:`fsenav.sim.houses.GENERATOR_VERSION` that made the houses.
         path: the manifest file.
-        world: the :data:`fsenav.sim.houses.WORLDS` entry that made the houses.
+        world: the :data:`fsenav.sim.houses.WORLDS` entry that made the houses
+            (:data:`~fsenav.sim.houses.UNNAMED_WORLD` when the file names none).
         floors: storeys of each house (:attr:`fsenav.sim.houses.HouseConfig.floors`).
     """
 
@@ -527,7 +534,7 @@ class SceneManifest:
     scenes_dir: Path
     generator_version: int = GENERATOR_VERSION
     path: Path | None = None
-    world: str = "default"
+    world: str = UNNAMED_WORLD
     floors: int = 1
 
 
@@ -536,13 +543,13 @@ def write_manifest(
     scene_seeds_by_id: dict[str, int],
     split: str,
     seed: int,
-    world: str = "default",
+    world: str = DEFAULT_WORLD,
     floors: int = 1,
 ) -> None:
     """Write ``folder/scenes.json`` atomically (scenes folder stored relative to ``folder``).
 
-    The ``world`` key is written only for worlds other than ``default`` and ``floors`` only
-    above 1, so manifests of one-storey default houses stay as they were.
+    The ``world`` key is written unless it is :data:`~fsenav.sim.houses.UNNAMED_WORLD` and
+    ``floors`` only above 1, so manifests written under the old name stay as they were.
     """
     doc: dict[str, Any] = {
         "split": split,
@@ -552,7 +559,7 @@ def write_manifest(
         "scenes_dir": os.path.join("..", SCENES_FOLDER),
         "scenes": scene_seeds_by_id,
     }
-    if world != "default":
+    if world != UNNAMED_WORLD:
         doc["world"] = world
     if floors != 1:
         doc["floors"] = floors
@@ -571,7 +578,7 @@ def read_manifest(folder: Path | str) -> SceneManifest:
         scenes = {str(k): int(v) for k, v in doc["scenes"].items()}
         scenes_dir = (path.parent / str(doc.get("scenes_dir", f"../{SCENES_FOLDER}"))).resolve()
         version = int(doc.get("generator_version", 1))
-        world = str(doc.get("world", "default"))
+        world = str(doc.get("world", UNNAMED_WORLD))
         floors = int(doc.get("floors", 1))
     except FileNotFoundError:
         raise EpisodeFileError(f"{path}: no such scene manifest") from None
@@ -584,7 +591,7 @@ def load_or_generate_scene(
     scene_id: str,
     scenes_dir: Path | str,
     house_seed: int | None = None,
-    world: str = "default",
+    world: str = UNNAMED_WORLD,
     floors: int = 1,
 ) -> Scene:
     """A scene from ``scenes_dir/<scene>.glb`` if present, else regenerated from its seed.

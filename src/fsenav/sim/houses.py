@@ -35,6 +35,7 @@ private zone.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -143,23 +144,39 @@ class FloorsSettingError(FsenavError, ValueError):
 _SIMPLE = HouseConfig()
 
 WORLDS: dict[str, HouseConfig] = {
-    "default": _SIMPLE,
+    "homes": HouseConfig(homes=HomesConfig(), clutter=ClutterConfig()),
+    "simple": _SIMPLE,
     "large": HouseConfig(area_m2=(200.0, 400.0), rooms=(8, 16)),
     "zoned": HouseConfig(area_m2=(200.0, 400.0), rooms=(8, 16), zoned=True),
-    "simple": _SIMPLE,
-    "homes": HouseConfig(homes=HomesConfig(), clutter=ClutterConfig()),
+    "default": _SIMPLE,
 }
-"""Named house generators ("worlds"). ``simple`` (also spelled ``default``, the name its
-manifests and results already carry: the two are one generator, seed for seed) made the
-committed val split ``data/objectnav``; ``large``
-has bigger houses with more rooms, where the order in which rooms are explored decides more
-episodes within Habitat's 500 steps (RESULTS.md measures what that does to each method);
-``zoned`` has the large world's sizes with day and night wings, so what the map has seen of
-one wing says where the other wing's objects are (the layout prior a learned policy can use);
+"""Named house generators ("worlds"), the default (:data:`DEFAULT_WORLD`) first.
 ``homes`` draws plans organised like homes (:mod:`fsenav.sim.homes`: foyer, public zone with
 open or closed kitchen, hallway serving bedrooms and bathrooms, en-suites), its sizes and
-counts calibrated against published scene statistics (DATASETS.md).
-A dataset's manifest records its world, so its houses regenerate with the same settings."""
+counts calibrated against published scene statistics (DATASETS.md); it made the committed val
+split ``data/objectnav-homes``. ``simple`` made ``data/objectnav`` and the worlds of the
+committed policies and segmenter; ``default`` is its old name (:data:`UNNAMED_WORLD`), the one
+its manifests, runs and results already carry: the two are one generator, seed for seed.
+``large`` has bigger houses with more rooms, where the order in which rooms are explored
+decides more episodes within Habitat's 500 steps (RESULTS.md measures what that does to each
+method); ``zoned`` has the large world's sizes with day and night wings, so what the map has
+seen of one wing says where the other wing's objects are (the layout prior a learned policy
+can use). A dataset's manifest records its world, so its houses regenerate with the same
+settings."""
+
+DEFAULT_WORLD: Final[str] = "homes"
+"""The world of every command and config that is not told one: houses organised like the
+scans of real homes, so that figures measured by default are figures on such houses."""
+
+UNNAMED_WORLD: Final[str] = "default"
+"""The world of a manifest, run or checkpoint that names none: it was written before the
+worlds had names, by the generator now called ``simple``, under this, its old name."""
+
+
+def canonical_world(name: str) -> str:
+    """``name``, or ``simple`` for its old name :data:`UNNAMED_WORLD` (one generator, so two
+    runs are of the same world when their names' canonical forms are equal)."""
+    return "simple" if name == UNNAMED_WORLD else name
 
 
 class UnknownWorldError(FsenavError, ValueError):
