@@ -52,6 +52,7 @@ from fsenav.core.habitat import MAX_EPISODE_STEPS, SUCCESS_DISTANCE_M
 from fsenav.core.observations import CameraConfig
 from fsenav.eval.methods import LEARNED, METHODS, UnknownMethodError, default_checkpoint, make_agent
 from fsenav.eval.outcomes import EpisodeFacts, record_fields, steps_without_progress
+from fsenav.eval.provenance import run_provenance
 from fsenav.eval.runner import (
     EPISODES_FILE,
     EvalConfig,
@@ -260,4 +261,6 @@ def _evaluate(
             bar.set_postfix(SR=f"{sum(r['success'] for r in done) / len(done):.2f}")
     bar.close()
     extra = {"habitat": habitat_summary(config_path, run)}
-    return write_summary(config, config.split, done, time.perf_counter() - start, extra)
+    provenance = run_provenance(config.method, config.seg, config.checkpoint, None)
+    seconds = time.perf_counter() - start
+    return write_summary(config, config.split, done, seconds, extra, provenance)

@@ -10,9 +10,10 @@ that channel's figures and counted). The maps then differ by perception and by t
 it leads to; ``pose_*`` figures replay instead the rendering env agent's own low-level actions
 in both (for ``decisions`` x 25 frames), so the poses are the same and only perception differs.
 
-Success: the same exported checkpoint (by default the committed ``fse`` policy of the world)
-drives whole episodes, argmax over its valid actions, in each env: the first ``sr_episodes`` of
-the fidelity run's episodes (named in the output), and the share that succeed in each.
+Success: the same exported checkpoint (by default the committed ``fse`` policy of the world,
+the simple world's where the world has none: ``sr_checkpoint_world`` says which) drives whole
+episodes, argmax over its valid actions, in each env: the first ``sr_episodes`` of the fidelity
+run's episodes (named in the output), and the share that succeed in each.
 
 Speed: env frames (low-level steps) per second of each env in a ``SubprocVecEnv`` of the same
 ``workers``, stepped with random valid actions for ``speed_decisions`` global steps per worker
@@ -50,7 +51,7 @@ from fsenav.core.categories import (
 )
 from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import Pose2D
-from fsenav.eval.methods import LEARNED, LEARNED_BY_WORLD
+from fsenav.eval.methods import default_checkpoint, trained_world
 from fsenav.policy.checkpoint import LoadedPolicy, load_policy
 from fsenav.rl.global_env import GlobalEnvConfig, GlobalPolicyEnv, load_training_episodes
 from fsenav.rl.map_env import MapEnvConfig, MapLevelEnv, make_env
@@ -93,7 +94,8 @@ class TrainBenchConfig:
     """Whole episodes (the fidelity run's first ones) on which the checkpoint's success rate is
     measured in each env (0: none)."""
     checkpoint: str | None = None
-    """Exported policy of the SR run; None: the committed ``fse`` checkpoint of ``world``."""
+    """Exported policy of the SR run; None: the committed ``fse`` checkpoint of ``world`` (the
+    simple world's where ``world`` has none, as for homes)."""
     sweep_frames: int = 200
     """Random poses at which the sweep alone is timed (0: not timed)."""
 
@@ -105,7 +107,7 @@ class TrainBenchConfig:
     def checkpoint_path(self) -> Path:
         if self.checkpoint is not None:
             return Path(self.checkpoint)
-        return LEARNED_BY_WORLD.get(("fse", self.world), LEARNED["fse"])
+        return default_checkpoint("fse", self.world)
 
 
 def _iou(a: NDArray[np.bool_], b: NDArray[np.bool_]) -> float | None:
@@ -215,6 +217,7 @@ def success_rates(config: TrainBenchConfig, env_config: GlobalEnvConfig) -> dict
     chosen = list(range(min(config.sr_episodes, len(episodes))))
     out: dict[str, Any] = {
         "sr_checkpoint": config.checkpoint_path.name,
+        "sr_checkpoint_world": trained_world(config.checkpoint_path),  # None: not a committed one
         "sr_episodes": [f"{episodes[k].scene_name}/{episodes[k].episode_id}" for k in chosen],
     }
     envs: dict[str, GlobalPolicyEnv] = {

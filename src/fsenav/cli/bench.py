@@ -100,7 +100,8 @@ def register(sub: SubParsers) -> None:
     )  # fmt: skip
     train.add_argument(
         "--checkpoint",
-        help="exported policy of the SR run (default: the committed fse checkpoint of --world)",
+        help="exported policy of the SR run (default: the committed fse checkpoint of --world, "
+        "the simple world's where --world has none)",
     )
     add_field(
         train, "--sweep-frames", TrainBenchConfig, "sweep_frames", type=int, metavar="N",

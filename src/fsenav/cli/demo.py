@@ -71,7 +71,7 @@ def _demo(args: argparse.Namespace) -> int:
         )
         print(json.dumps(record_tour(args.out, tour)))
         return 0
-    from fsenav.demo.agent_demo import run_agent_demo
+    from fsenav.demo.agent_demo import demo_provenance, run_agent_demo
 
     config = AgentDemoConfig(
         method=args.method,
@@ -85,5 +85,6 @@ def _demo(args: argparse.Namespace) -> int:
         agent=agent_config(args),
         noise=args.noise,
     )
+    print(demo_provenance(config).text(), flush=True)
     print(json.dumps(run_agent_demo(args.out, config)))
     return 0

@@ -126,7 +126,8 @@ def agent_config(args: argparse.Namespace) -> AgentConfig:
 
 def _eval(args: argparse.Namespace) -> int:
     from fsenav.eval.methods import LEARNED, learned_selector
-    from fsenav.eval.runner import resolve_checkpoint, resolve_split, run_evaluation
+    from fsenav.eval.provenance import run_provenance
+    from fsenav.eval.runner import dataset_world, resolve_checkpoint, resolve_split, run_evaluation
 
     config = EvalConfig(
         method=args.method,
@@ -148,6 +149,8 @@ def _eval(args: argparse.Namespace) -> int:
         checkpoint = resolve_checkpoint(config, dataset_dir, split)
         learned_selector(args.method, checkpoint)
         print(f"{args.method}: policy {checkpoint}", flush=True)
+        world = dataset_world(dataset_dir, split)
+        print(run_provenance(args.method, args.seg, checkpoint, world).text(), flush=True)
     if args.ray is not None:
         from fsenav.eval.ray_runner import run_evaluation_on_ray
 

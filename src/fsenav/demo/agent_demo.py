@@ -24,7 +24,14 @@ from fsenav.agent import AgentConfig, NavAgent
 from fsenav.core.errors import FsenavError
 from fsenav.core.observations import CameraConfig
 from fsenav.eval.methods import make_agent, needs_semantic_sensor
-from fsenav.eval.runner import DEFAULT_DATASET_DIR, episode_seed, resolve_split, world_checkpoint
+from fsenav.eval.provenance import Provenance, run_provenance
+from fsenav.eval.runner import (
+    DEFAULT_DATASET_DIR,
+    dataset_world,
+    episode_seed,
+    resolve_split,
+    world_checkpoint,
+)
 from fsenav.io.atomic import write_json_atomic
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.noise import noise_preset
@@ -47,7 +54,7 @@ class AgentDemoConfig:
     """Dataset folder for bare split names."""
     checkpoint: Path | None = None
     """Policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one of the
-    dataset's world, as ``fsenav eval``)."""
+    dataset's world, the simple world's where it has none, as ``fsenav eval``)."""
     episode: int = 45
     """Index of the episode within the split."""
     camera: CameraConfig = field(default_factory=CameraConfig)
@@ -69,6 +76,13 @@ def _house_map(env: ObjectNavEnv, path_xyz: list[np.ndarray], out: Path, label: 
     return path
 
 
+def demo_provenance(config: AgentDemoConfig) -> Provenance:
+    """Where the demo's policy and segmenter were trained, and the world of its episode."""
+    dataset_dir, split = resolve_split(config.split, config.dataset_dir)
+    checkpoint = world_checkpoint(config.method, config.checkpoint, dataset_dir, split)
+    return run_provenance(config.method, config.seg, checkpoint, dataset_world(dataset_dir, split))
+
+
 def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -> dict[str, Any]:
     """Run and record one episode; returns (and writes) its metrics."""
     dataset_dir, split = resolve_split(config.split, config.dataset_dir)
@@ -76,6 +90,7 @@ def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -
     config = replace(
         config, checkpoint=checkpoint, agent=replace(config.agent, camera=config.camera)
     )
+    provenance = demo_provenance(config)
     env_cfg = EnvConfig(
         camera=config.camera,
         semantic_sensor=needs_semantic_sensor(config.seg),
@@ -130,6 +145,7 @@ def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -
         "final_map": str(recorded.final_map) if recorded.final_map else None,
         "house_map": str(house),
         "step_log": str(step_log),
+        "provenance": provenance.as_dict(),
         "config": {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()},
     }
     write_json_atomic(out_dir / "metrics.json", metrics)

@@ -20,6 +20,7 @@ from fsenav.policy.classical import (
     RandomSampleSelector,
 )
 from fsenav.policy.learned import LearnedFrontierSelector, LearnedSemExpSelector
+from fsenav.sim.houses import DEFAULT_WORLD
 
 
 class Agent(Protocol):
@@ -49,8 +50,12 @@ LEARNED: dict[str, Path] = {
     "semexp": WEIGHTS_DIR / "semexp.pt",
     "fse-no-frontier-map": WEIGHTS_DIR / "fse-no-frontier-map.pt",
 }
-"""Learned methods (:mod:`fsenav.policy.learned`) and their default checkpoints (the
-default world's)."""
+"""Learned methods (:mod:`fsenav.policy.learned`) and their committed checkpoints, trained
+in :data:`LEARNED_WORLD`: the default of every world that has none of its own."""
+
+LEARNED_WORLD: str = "simple"
+"""The world :data:`LEARNED`'s checkpoints were trained in (before the worlds had names, so
+their configs name none)."""
 
 LEARNED_BY_WORLD: dict[tuple[str, str], Path] = {
     ("fse", "large"): WEIGHTS_DIR / "fse-large-bc.pt",
@@ -61,10 +66,23 @@ LEARNED_BY_WORLD: dict[tuple[str, str], Path] = {
 a learned method on a dataset of that world, where there is one."""
 
 
-def default_checkpoint(method: str, world: str = "default") -> Path:
+def default_checkpoint(method: str, world: str = DEFAULT_WORLD) -> Path:
     """The committed checkpoint ``fsenav eval --method METHOD`` uses on a dataset of ``world``:
-    the one trained in that world if there is one, else the default world's."""
+    the one trained in that world if there is one, else :data:`LEARNED`'s (trained in the
+    simple world, :func:`trained_world`)."""
     return LEARNED_BY_WORLD.get((method, world), LEARNED[method])
+
+
+def trained_world(checkpoint: Path | str) -> str | None:
+    """The world a committed policy checkpoint was trained in; None for any other file (its
+    training run's ``config.json`` says where it came from)."""
+    path = Path(checkpoint).resolve()
+    for (_, world), committed in LEARNED_BY_WORLD.items():
+        if committed.resolve() == path:
+            return world
+    if any(committed.resolve() == path for committed in LEARNED.values()):
+        return LEARNED_WORLD
+    return None
 
 
 METHODS: tuple[str, ...] = ("random-walk", *SELECTORS, *LEARNED)
@@ -72,7 +90,7 @@ METHODS: tuple[str, ...] = ("random-walk", *SELECTORS, *LEARNED)
 
 
 def learned_selector(
-    method: str, checkpoint: Path | str | None = None, world: str = "default"
+    method: str, checkpoint: Path | str | None = None, world: str = DEFAULT_WORLD
 ) -> GoalSelector:
     """The learned selector of ``method`` from ``checkpoint`` (default: the committed one of
     ``world``, :func:`default_checkpoint`).

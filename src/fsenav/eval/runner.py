@@ -51,6 +51,7 @@ from fsenav.eval.outcomes import (
     steps_without_progress,
     verification_summary,
 )
+from fsenav.eval.provenance import Provenance, run_provenance
 from fsenav.eval.report import (
     floor_table,
     group_records,
@@ -106,7 +107,8 @@ class EvalConfig:
     """The camera the env renders and the agent reads (Habitat's 640x480 by default)."""
     checkpoint: Path | None = None
     """Policy checkpoint of fse/semexp/fse-no-frontier-map (default: the committed one of the
-    dataset's world; the summary records the one used)."""
+    dataset's world, the simple world's where it has none; the summary records the one used
+    and the world it was trained in)."""
     outcomes: OutcomeConfig = field(default_factory=OutcomeConfig)
     """Thresholds of each episode's failure class (:mod:`fsenav.eval.outcomes`)."""
     agent: AgentConfig = field(default_factory=AgentConfig)
@@ -440,7 +442,11 @@ def run_evaluation(
             bar.update(len(records))
             bar.set_postfix(SR=f"{sum(r['success'] for r in done) / len(done):.2f}")
     bar.close()
-    return write_summary(config, split, done, time.perf_counter() - start)
+    provenance = run_provenance(
+        config.method, config.seg, config.checkpoint, dataset_world(dataset_dir, split)
+    )
+    seconds = time.perf_counter() - start
+    return write_summary(config, split, done, seconds, provenance=provenance)
 
 
 def failure_counts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -465,11 +471,14 @@ def write_summary(
     records: list[dict[str, Any]],
     seconds: float,
     extra: Mapping[str, Any] | None = None,
+    provenance: Provenance | None = None,
 ) -> dict[str, Any]:
     """Write ``summary.json`` and ``results.md`` for ``records``; returns the summary.
 
     ``extra`` adds entries to the summary (a host's own facts: ``fsenav habitat-eval`` writes
-    its config and the episodes it skipped there).
+    its config and the episodes it skipped there). ``provenance`` (where the policy and
+    segmenter were trained, the episodes' world) goes in both files, so that a figure of the
+    simple world's checkpoints on homes episodes says so.
     """
     records = sorted(records, key=lambda r: r["episode_id"])
     summary = summarize(records)
@@ -490,6 +499,8 @@ def write_summary(
     summary["seconds_this_run"] = round(seconds, 1)
     summary["config"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(config).items()}
     summary["noise_model"] = asdict(config.noise_config)  # the preset's parameters
+    if provenance is not None:
+        summary["provenance"] = provenance.as_dict()
     if extra is not None:
         summary.update(extra)
     write_json_atomic(config.out_dir / SUMMARY_FILE, summary)
@@ -498,6 +509,8 @@ def write_summary(
         f"# {config.method} on {split} ({len(records)} episodes, segmentation: {config.seg}"
         f"{noise})\n\n"
     )
+    if provenance is not None:
+        title += provenance.text() + "\n\n"
     table = markdown_table({config.method: summary}, extra_columns=("success_no_stop",))
     per_cat = markdown_table(summary["per_category"], first_column="category")
     outcomes = outcome_table({config.method: outcome_counts(records)})

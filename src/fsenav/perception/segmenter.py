@@ -59,6 +59,11 @@ ScoreArray = NDArray[np.float32]
 DEFAULT_CHECKPOINT: Path = Path(__file__).resolve().parent / "weights" / "rednet_cpu.pt"
 """The committed checkpoint that ``load_segmenter("learned")`` uses."""
 
+DEFAULT_CHECKPOINT_WORLD: str = "simple"
+"""The world (:data:`fsenav.sim.houses.WORLDS`) whose houses :data:`DEFAULT_CHECKPOINT` was
+trained on (``weights/README.md``): on another world's houses it segments objects it was not
+trained to see, which a run's results must say."""
+
 CHECKPOINT_FORMAT = "fsenav-rednet-1"
 MIN_FRAME_PX = 16
 
