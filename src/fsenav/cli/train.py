@@ -152,8 +152,9 @@ def ppo_overrides(args: argparse.Namespace, preset: PPOConfig) -> PPOConfig:
     names = {name: flag for flag, name, _ in _PPO_FLAGS} | {
         "normalize_reward": "--normalize-reward"
     }
-    given = {name: getattr(args, name, None) for name in names}
-    given = {name: value for name, value in given.items() if value is not None}
+    given: dict[str, Any] = {
+        name: getattr(args, name) for name in names if getattr(args, name, None) is not None
+    }
     if given and args.resume:
         flags = ", ".join(flag for name, flag in names.items() if name in given)
         raise FsenavError(
