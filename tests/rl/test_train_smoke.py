@@ -291,6 +291,10 @@ def test_ppo_flags_set_a_fresh_run_and_a_resume_keeps_the_saved_ones(
     assert ppo_overrides(unchanged, PPOConfig.preset("cpu")) == PPOConfig.preset("cpu")
     with pytest.raises(FsenavError, match="--n-steps: a resumed run keeps the PPO settings"):
         ppo_overrides(parser.parse_args([*base, "--n-steps", "64", "--resume"]), ppo)
+    lam = ppo_overrides(parser.parse_args([*base, "--gamma", "0.9", "--gae-lambda", "0.5"]), ppo)
+    assert (lam.gamma, lam.gae_lambda) == (0.9, 0.5)
+    with pytest.raises(FsenavError, match=r"--gae-lambda must be in \[0, 1\]"):
+        ppo_overrides(parser.parse_args([*base, "--gae-lambda", "1.5"]), ppo)
     with pytest.raises(FsenavError, match="--learning-rate must be > 0"):
         ppo_overrides(parser.parse_args([*base, "--learning-rate", "0"]), ppo)
     assert main([*base, "--preset", "debug", "--ent-coef", "-1"]) == 2

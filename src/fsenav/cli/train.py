@@ -136,6 +136,8 @@ _PPO_FLAGS: tuple[tuple[str, str, Callable[[str], Any]], ...] = (
     ("--minibatches", "num_minibatches", positive_int),
     ("--learning-rate", "learning_rate", float),
     ("--epochs", "n_epochs", positive_int),
+    ("--gamma", "gamma", float),
+    ("--gae-lambda", "gae_lambda", float),
     ("--ent-coef", "ent_coef", float),
 )
 """PPO fields ``fsenav train`` can set over the preset's: ``(flag, field, type)`` (and
@@ -147,7 +149,8 @@ def ppo_overrides(args: argparse.Namespace, preset: PPOConfig) -> PPOConfig:
 
     Raises:
         FsenavError: a PPO flag with ``--resume`` (a resumed run keeps its saved settings), or
-            a non-positive learning rate or negative entropy coefficient (one line).
+            a non-positive learning rate, a discount or GAE lambda outside [0, 1] or a negative
+            entropy coefficient (one line).
     """
     names = {name: flag for flag, name, _ in _PPO_FLAGS} | {
         "normalize_reward": "--normalize-reward"
@@ -163,6 +166,9 @@ def ppo_overrides(args: argparse.Namespace, preset: PPOConfig) -> PPOConfig:
         )
     if given.get("learning_rate", 1.0) <= 0:
         raise FsenavError(f"--learning-rate must be > 0, got {given['learning_rate']}")
+    for name, flag in (("gamma", "--gamma"), ("gae_lambda", "--gae-lambda")):
+        if not 0.0 <= given.get(name, 0.5) <= 1.0:
+            raise FsenavError(f"{flag} must be in [0, 1], got {given[name]}")
     if given.get("ent_coef", 0.0) < 0:
         raise FsenavError(f"--ent-coef must be >= 0, got {given['ent_coef']}")
     return replace(preset, **given)

@@ -94,7 +94,10 @@ class PPOConfig:
     gamma: float = 0.99
     """Discount per global step."""
     gae_lambda: float = 0.95
-    """GAE lambda."""
+    """GAE lambda. A decision's own reward (the metres its 25 steps gained towards the goal)
+    is what tells frontiers apart; the later decisions' rewards summed into its advantage
+    mostly undo a wrong turn (a walk back gains the same metres), so a lower lambda keeps
+    more of the signal."""
     n_steps: int = 20
     """Global steps per env per rollout (paper: 20)."""
     num_minibatches: int = 2
