@@ -134,6 +134,7 @@ def test_curves_table_summarises_what_the_logs_hold(
     assert doc["episodes"] == len(episodes["success"]) > 0
     assert doc["success_first"] == pytest.approx(np.mean(episodes["success"][:2]))
     assert doc["success_last"] == pytest.approx(np.mean(episodes["success"][-2:]))
+    assert doc["frames_per_s"] > 0
     kls = []
     for path in sorted((run_dir / "logs").glob("run*/progress.csv")):
         with open(path, encoding="utf-8") as f:

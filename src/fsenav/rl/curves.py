@@ -92,6 +92,8 @@ class RunSummary:
     """Episodes (first and last) and updates (last) summarised."""
     medians: dict[str, float]
     """Median of each :data:`SUMMARY_SCALARS` over the last ``window`` updates."""
+    frames_per_s: float
+    """The last run's frames per wall second since it started (``charts/frames_per_s``)."""
 
 
 def summarize_run(out_dir: Path | str, window: int = 100) -> RunSummary:
@@ -109,6 +111,7 @@ def summarize_run(out_dir: Path | str, window: int = 100) -> RunSummary:
         _, ys = read_progress(out_dir, key)
         updates = max(updates, len(ys))
         medians[name] = float(np.median(ys[-window:])) if len(ys) else float("nan")
+    _, speed = read_progress(out_dir, "charts/frames_per_s")
     return RunSummary(
         run=str(out_dir),
         frames=int(ep["frames"][-1]) if n else 0,
@@ -120,6 +123,7 @@ def summarize_run(out_dir: Path | str, window: int = 100) -> RunSummary:
         spl_last=mean(ep["spl"][-window:]),
         window=window,
         medians=medians,
+        frames_per_s=float(speed[-1]) if len(speed) else float("nan"),
     )
 
 
@@ -127,15 +131,17 @@ def summary_table(summaries: Sequence[RunSummary]) -> str:
     """A markdown table of :func:`summarize_run` results, one row per run."""
     w = summaries[0].window if summaries else 0
     head = (
-        f"| run | frames | episodes | updates | SR first / last {w} | SPL first / last {w} | "
+        f"| run | frames | frames/s | episodes | updates | SR first / last {w} | "
+        f"SPL first / last {w} | "
         + " | ".join(f"{name} (median, last {w})" for _, name in SUMMARY_SCALARS)
         + " |"
     )
-    rows = [head, "|" + "---|" * (6 + len(SUMMARY_SCALARS))]
+    rows = [head, "|" + "---|" * (7 + len(SUMMARY_SCALARS))]
     for s in summaries:
         cells = [
             s.run,
             f"{s.frames:,}",
+            f"{s.frames_per_s:.0f}",
             str(s.episodes),
             str(s.updates),
             f"{s.success_first:.3f} / {s.success_last:.3f}",
