@@ -622,6 +622,11 @@ class NavAgent:
         (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
         return grid[i0 : i0 + n, j0 : j0 + n]
 
+    def _local_goal(self, cells_ij: NDArray[np.integer], kind: str) -> LongTermGoal:
+        """A goal of ``kind`` on local-window cells ``cells_ij`` ((N, 2) or one (2,) cell),
+        kept in global-map cells (the window may move before it is reached)."""
+        return LongTermGoal(shift_cells(cells_ij, self.mapper.local_offset_ij, +1), kind)
+
     def _local_masks(self) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """Explored and obstacle cells of the local window; stairs are never obstacles (the
         depth sees their treads rise through the obstacle band, the agent climbs them)."""
@@ -819,15 +824,13 @@ class NavAgent:
         """
         floors = self.config.floors
         grow = math.ceil(floors.stairs_context_m / self.config.mapper.cell_m)
-        g = maps.stairs.shape[0]
-        i0, j0 = max(box.i0 - grow, 0), max(box.j0 - grow, 0)
-        i1, j1 = min(box.i1 + grow, g), min(box.j1 + grow, g)
-        surface = maps.surface_m[i0:i1, j0:j1] - floor_m
+        judged = box.grown(grow, maps.stairs.shape)
+        i0, j0 = judged.i0, judged.j0
+        surface = maps.surface_m[judged.slices] - floor_m
         marked = self._marked(maps, surface, (i0, j0))
-        tall = maps.tall[i0:i1, j0:j1]
-        labels, furniture = stairs_and_furniture(surface, tall, floors, marked)
+        labels, furniture = stairs_and_furniture(surface, maps.tall[judged.slices], floors, marked)
         maps.stairs[box.slices] = labels[box.i0 - i0 : box.i1 - i0, box.j0 - j0 : box.j1 - j0]
-        maps.stairs[i0:i1, j0:j1][furniture] = 0  # a bed seen whole: no stair label anywhere
+        maps.stairs[judged.slices][furniture] = 0  # a bed seen whole: no stair label anywhere
 
     def _marked(
         self, maps: StoreyMaps, surface_m: NDArray[np.floating], offset_ij: tuple[int, int]
@@ -881,7 +884,6 @@ class NavAgent:
         maps = state.storeys[state.storey]
         if maps.below is None or maps.stairwell_goals >= floors.cue_goals:
             return None
-        i0, j0 = self.mapper.local_offset_ij
         below = self._local(maps.below)
         if not below.any():
             return None
@@ -898,7 +900,7 @@ class NavAgent:
         ai, aj = self.mapper.agent_local_ij()
         best = cells[np.argmin(np.hypot(cells[:, 0] + 0.5 - ai, cells[:, 1] + 0.5 - aj))]
         maps.stairwell_goals += 1
-        return LongTermGoal((best + np.array([i0, j0]))[None].astype(np.int64), "stairwell")
+        return self._local_goal(best, "stairwell")
 
     def _stairway_goal(self, direction: int = 0, limit: int | None = None) -> LongTermGoal | None:
         """The stair cells farthest from the floor, not excluded (None: no stairs seen);
@@ -923,7 +925,6 @@ class NavAgent:
             return None
         direction = ways[0] if len(ways) == 1 else 0
         maps = state.storeys[state.storey]
-        i0, j0 = self.mapper.local_offset_ij
         allowed = ~self._local(maps.stairs_excluded)
         floor_m = state.storey_floors_m[state.storey]
         window = self._local(maps.surface_m) - floor_m
@@ -931,7 +932,7 @@ class NavAgent:
         cells = stairway_cells(window, stairs, allowed, self.config.floors, agent_ij, direction)
         if len(cells) == 0:
             return None
-        return LongTermGoal(cells + np.array([i0, j0], np.int64), "stairs")
+        return self._local_goal(cells, "stairs")
 
     def _storey_select(self) -> tuple[bool, LongTermGoal | None]:
         """The storey rules that come before the frontiers: ``(True, goal)`` when one
@@ -992,11 +993,11 @@ class NavAgent:
         state, floors = self.state, self.config.floors
         mapper_cell_m = self.config.mapper.cell_m
         maps = state.storeys[state.storey]
-        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+        n = self.config.mapper.local_size_cells
         window = self._local(maps.surface_m) - state.storey_floors_m[state.storey]
         stored = self._stairs_local()
         assert stored is not None
-        marked = self._marked(maps, window, (i0, j0))
+        marked = self._marked(maps, window, self.mapper.local_offset_ij)
         tall = self._local(maps.tall)
         relative, _ = stairs_and_furniture(window - rise_m, tall, floors, marked)
         stairs = np.where((stored == way) | (relative == way), way, 0).astype(np.int8)
@@ -1012,7 +1013,7 @@ class NavAgent:
         cells = stairway_cells(window, stairs, allowed, floors, agent_ij, way)
         if len(cells) == 0:
             return None
-        return LongTermGoal(cells + np.array([i0, j0], np.int64), "stairs")
+        return self._local_goal(cells, "stairs")
 
     def _along_goal(self) -> LongTermGoal | None:
         """On the stairs away from the storey with no flight seen onward and a look round
@@ -1033,10 +1034,9 @@ class NavAgent:
         i, j = self.mapper.local_grid.xy_to_ij(pose.x_m + ahead_m * dx_m, pose.y_m + ahead_m * dy_m)
         if not (0 <= i < n and 0 <= j < n):
             return None
-        i0, j0 = self.mapper.local_offset_ij
-        if state.storeys[state.storey].stairs_excluded[i + i0, j + j0]:
+        if self._local(state.storeys[state.storey].stairs_excluded)[i, j]:
             return None
-        return LongTermGoal(np.array([[i + i0, j + j0]], np.int64), "stairs")
+        return self._local_goal(np.array([i, j]), "stairs")
 
     def _ahead_goal(self) -> LongTermGoal | None:
         """The cell ``arrival_ahead_m`` straight ahead, for an agent on the stairs that
@@ -1055,8 +1055,7 @@ class NavAgent:
         i, j = self.mapper.local_grid.xy_to_ij(x_m, y_m)
         if not (0 <= i < n and 0 <= j < n):
             return None
-        i0, j0 = self.mapper.local_offset_ij
-        return LongTermGoal(np.array([[i + i0, j + j0]], np.int64), "stairs")
+        return self._local_goal(np.array([i, j]), "stairs")
 
     def _survey_goal(self) -> LongTermGoal | None:
         """An explored free cell farthest from the agent's path, to turn round on (None
@@ -1071,7 +1070,7 @@ class NavAgent:
         if not state.storeys:
             return None
         explored, obstacle = self._local_masks()
-        (i0, j0), n = self.mapper.local_offset_ij, self.config.mapper.local_size_cells
+        n = self.config.mapper.local_size_cells
         cell_m = self.config.mapper.cell_m
         visited = self.mapper.local_map[self.config.mapper.visited_channel] > 0
         clear_m = ndimage.distance_transform_edt(~obstacle) * cell_m
@@ -1084,8 +1083,7 @@ class NavAgent:
         best = int(np.argmax(away_m))
         if away_m.flat[best] < floors.survey_min_m:
             return None
-        i, j = divmod(best, n)
-        return LongTermGoal(np.array([[i + i0, j + j0]], np.int64), "survey")
+        return self._local_goal(np.array(divmod(best, n)), "survey")
 
     def _object_goal(self, cat_id: int) -> LongTermGoal | None:
         """The target category's largest component on the local map (None: too small or
@@ -1108,8 +1106,7 @@ class NavAgent:
         cells = largest_component_cells(channel)
         if len(cells) < self.config.target_min_cells:
             return None
-        offset = np.asarray(self.mapper.local_offset_ij, np.int64)
-        return LongTermGoal(cells + offset, "object")
+        return self._local_goal(cells, "object")
 
     def _select(self) -> LongTermGoal | None:
         """The next exploration goal; None to turn left once (a look round begun, or

@@ -200,3 +200,11 @@ def test_bad_pose_and_intrinsics_raise_naming_the_field() -> None:
         project_frame(depth, scores, Pose2D(math.nan, 0, 0), CAM, GRID, cfg)
     with pytest.raises(MapInputError, match="intrinsics"):
         project_frame(depth, scores, Pose2D(0, 0, 0), (160, 120), GRID, cfg)  # type: ignore[arg-type]
+
+
+def test_a_grown_box_stays_on_its_grid() -> None:
+    """grown widens every side by the margin and stops at the grid's edges."""
+    box = CellBox(2, 5, 6, 9)
+    assert box.grown(3, (20, 10)) == CellBox(0, 2, 9, 10)
+    assert box.grown(0, (20, 10)) == box
+    assert CellBox(10, 3, 12, 4).grown(2, (20, 10)).shape == (6, 5)

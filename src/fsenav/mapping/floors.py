@@ -354,11 +354,7 @@ def flat_cells(
     # Only off-floor cells can be flat, and a filter at one reads k // 2 cells round it: the
     # box of the off-floor cells widened by that is all the filters need (the same result at
     # a fraction of a judged box's cells; beyond the array's edge both read the constant).
-    pad = k // 2 + 1
-    box = (
-        slice(max(held.i0 - pad, 0), held.i1 + pad),
-        slice(max(held.j0 - pad, 0), held.j1 + pad),
-    )
+    box = held.grown(k // 2 + 1, off.shape).slices
     out[box] = _flat_in(heights_m[box], known[box], off[box], config)
     return out
 

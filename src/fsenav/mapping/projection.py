@@ -91,6 +91,15 @@ class CellBox:
         """Row and column slices that cut this box out of a full-grid array."""
         return slice(self.i0, self.i1), slice(self.j0, self.j1)
 
+    def grown(self, cells: int, shape: tuple[int, int]) -> CellBox:
+        """This box widened by ``cells`` on every side, within a grid of ``shape``."""
+        return CellBox(
+            max(self.i0 - cells, 0),
+            max(self.j0 - cells, 0),
+            min(self.i1 + cells, shape[0]),
+            min(self.j1 + cells, shape[1]),
+        )
+
     def union(self, other: CellBox | None) -> CellBox:
         """The smallest box holding this one and ``other`` (this one when None)."""
         if other is None:
