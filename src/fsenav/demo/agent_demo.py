@@ -90,7 +90,8 @@ def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -
     config = replace(
         config, checkpoint=checkpoint, agent=replace(config.agent, camera=config.camera)
     )
-    provenance = demo_provenance(config)
+    world = dataset_world(dataset_dir, split)
+    provenance = run_provenance(config.method, config.seg, checkpoint, world)
     env_cfg = EnvConfig(
         camera=config.camera,
         semantic_sensor=needs_semantic_sensor(config.seg),
