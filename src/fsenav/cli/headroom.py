@@ -86,12 +86,7 @@ def _headroom(args: argparse.Namespace) -> int:
     from fsenav.rl.map_env import check_sim
     from fsenav.sim.houses import world_config
 
-    sim = check_sim(args.sim)
-    if sim == "map" and args.floors != 1:
-        raise FsenavError(
-            f"--floors {args.floors}: the map-level env (--sim map) draws one storey; "
-            "use --sim render"
-        )
+    sim = check_sim(args.sim, args.floors)
     semexp = args.method == "semexp"
     names = args.choosers or ("random,oracle" if semexp else "top1,random,oracle")
     choosers: tuple[Any, ...] = tuple(c.strip() for c in names.split(",") if c.strip())

@@ -208,13 +208,8 @@ def _train(args: argparse.Namespace) -> int:
             f"--imitation-temperature must be >= 0 metres, got {args.imitation_temperature}"
         )
 
-    sim = check_sim(args.sim)
+    sim = check_sim(args.sim, args.floors)
     world_config(args.world, args.floors)  # a bad world or floors fails before any house
-    if args.floors != 1 and sim == "map":
-        raise FsenavError(
-            f"--floors {args.floors}: the map-level world (--sim map) draws one storey's "
-            "top-down layers; use --sim render for multi-storey houses"
-        )
     default = GlobalEnvConfig.preset(args.preset, args.method).episodes
     episodes = replace(
         default,

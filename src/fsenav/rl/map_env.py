@@ -85,7 +85,8 @@ SIM_KINDS: tuple[SimKind, ...] = ("map", "render")
 
 
 class UnknownSimError(FsenavError, ValueError):
-    """A training world name that is not one of :data:`SIM_KINDS`."""
+    """A training world name that is not one of :data:`SIM_KINDS`, or one that cannot hold
+    the houses asked for (the map-level world and several storeys)."""
 
 
 @dataclass(frozen=True)
@@ -398,10 +399,17 @@ def make_env(
     return GlobalPolicyEnv(config)
 
 
-def check_sim(sim: str) -> SimKind:
-    """``sim`` as a :data:`SimKind`, or a one-line error naming the choices."""
-    if sim == "map":
-        return "map"
+def check_sim(sim: str, floors: int = 1) -> SimKind:
+    """``sim`` as a :data:`SimKind`, or a one-line error naming the choices (or, for houses of
+    ``floors`` storeys in the map-level env, which draws one storey's layers, naming
+    ``--sim render``)."""
     if sim == "render":
         return "render"
-    raise UnknownSimError(f"unknown training world --sim {sim!r}; expected one of: map, render")
+    if sim != "map":
+        raise UnknownSimError(f"unknown training world --sim {sim!r}; expected one of: map, render")
+    if floors != 1:
+        raise UnknownSimError(
+            f"--floors {floors}: the map-level world (--sim map) draws one storey's top-down "
+            "layers; use --sim render for multi-storey houses"
+        )
+    return "map"
