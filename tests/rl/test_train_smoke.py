@@ -155,6 +155,34 @@ def test_curves_table_summarises_what_the_logs_hold(
         args.func(args)
 
 
+def test_run_summary_of_known_logs(tmp_path: Path) -> None:
+    """summarize_run on hand-written logs in SB3's formats: the first and last episodes'
+    rates, the medians of the last updates (the rollout row without losses skipped, runs in
+    order) and the last frames-per-second figure."""
+    from fsenav.rl.curves import summarize_run
+
+    (tmp_path / "monitor").mkdir()
+    rows = [(9.0, 1.0, 0.5), (2.0, 0.0, 0.0), (3.0, 0.0, 0.0), (8.0, 1.0, 0.4), (7.0, 1.0, 0.2)]
+    lines = ['#{"t_start": 0.0, "env_id": "None"}', "r,l,t,success,spl,episode_frames"]
+    lines += [f"{r},3,1.0,{ok},{spl},40" for r, ok, spl in rows]
+    (tmp_path / "monitor" / "run000.monitor.csv").write_text("\n".join(lines) + "\n")
+    head = "charts/frames,charts/frames_per_s,train/approx_kl,train/explained_variance\n"
+    for run, body in (
+        ("run000", "40,10.0,,\n80,12.0,0.1,0.5\n"),
+        ("run001", "120,9.0,0.3,0.1\n160,11.0,0.2,0.3\n"),
+    ):
+        (tmp_path / "logs" / run).mkdir(parents=True)
+        (tmp_path / "logs" / run / "progress.csv").write_text(head + body)
+    summary = summarize_run(tmp_path, window=2)
+    assert (summary.episodes, summary.frames, summary.updates) == (5, 200, 3)
+    assert (summary.success_first, summary.success_last) == (0.5, 1.0)
+    assert summary.spl_first == pytest.approx(0.25) and summary.spl_last == pytest.approx(0.3)
+    assert summary.medians["approx_kl"] == pytest.approx(0.25)  # of 0.3 and 0.2
+    assert summary.medians["explained_variance"] == pytest.approx(0.2)
+    assert np.isnan(summary.medians["value_loss"])  # never logged
+    assert summary.frames_per_s == 11.0
+
+
 def test_wrong_method_missing_file_and_foreign_files_raise_one_line(
     run_dir: Path, tmp_path: Path
 ) -> None:
@@ -314,6 +342,8 @@ def test_ppo_flags_set_a_fresh_run_and_a_resume_keeps_the_saved_ones(
 def test_normalized_reward_scale_is_saved_and_restored_on_resume(tmp_path: Path) -> None:
     """--normalize-reward: the checkpoint keeps the running return statistics and a resume
     scales rewards with them (not with fresh ones); the episode log keeps raw returns."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
     from fsenav.rl.train import make_vec_env, restore_reward_scale
 
     cfg = debug_train(
@@ -326,6 +356,7 @@ def test_normalized_reward_scale_is_saved_and_restored_on_resume(tmp_path: Path)
     assert scale["count"] > 4 and scale["var"] > 0
     venv = make_vec_env(cfg, 0)
     try:
+        assert isinstance(venv.venv, VecMonitor)  # the episode log sees the raw rewards
         assert venv.ret_rms.count < 1  # fresh statistics...
         restore_reward_scale(venv, scale)
         assert venv.ret_rms.count == scale["count"]  # ... replaced by the saved ones
@@ -336,10 +367,6 @@ def test_normalized_reward_scale_is_saved_and_restored_on_resume(tmp_path: Path)
     assert resumed.frames_done >= 200
     later = json.loads((tmp_path / "checkpoints" / "latest.json").read_text(encoding="utf-8"))
     assert later["reward_scale"]["count"] > scale["count"]  # continued, not restarted
-    rewards = np.loadtxt(
-        next((tmp_path / "monitor").glob("run000*.csv")), delimiter=",", skiprows=2, usecols=0
-    )
-    assert np.atleast_1d(rewards).size and np.max(np.abs(rewards)) > 0
 
 
 @pytest.mark.parametrize("saved_world", ["default", None])
