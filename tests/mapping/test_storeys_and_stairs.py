@@ -6,10 +6,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from fsenav.mapping.floors import (
     FloorConfig,
     flat_cells,
+    graph_components,
     refine_floor,
     stairs_and_furniture,
     stairs_cells,
@@ -348,6 +351,25 @@ def _stairs_by_loops(surface_m: np.ndarray, tall: np.ndarray, config: FloorConfi
     return out
 
 
+def _random_grid(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, FloorConfig]:
+    """A random grid of treads, floor, unseen and tall cells with a flat block in half of
+    them, and a config drawn with it (up to 30 x 30 cells, noisy heights, 1-8 cells a
+    staircase at least, flat patches of 2-4 cells)."""
+    levels = [np.nan, 0.0, 0.05, 0.18, 0.36, 0.54, 0.72, -0.18, -0.36, -0.54, -0.72, 0.9]
+    share = [0.2, 0.3, 0.05, 0.07, 0.07, 0.07, 0.07, 0.04, 0.04, 0.04, 0.04, 0.01]
+    height, width = (int(v) for v in rng.integers(1, 31, 2))
+    h = rng.choice(levels, size=(height, width), p=share).astype(np.float32)
+    if rng.random() < 0.5:  # a flat block (a furniture top) somewhere
+        i, j, size = (int(v) for v in rng.integers(0, 25, 3) % [height, width, 6])
+        h[i : i + size + 2, j : j + size + 2] = rng.choice([0.36, 0.54])
+    h += (rng.normal(0, 0.02, h.shape) * (rng.random(h.shape) < 0.5)).astype(np.float32)
+    tall = rng.random(h.shape) < 0.05
+    config = FloorConfig(
+        min_cells=int(rng.integers(1, 9)), flat_patch_cells=int(rng.integers(2, 5))
+    )
+    return h, tall, config
+
+
 def test_stairs_cells_agrees_with_plain_loops_on_random_grids() -> None:
     """On 60 random grids of treads, floor, unseen and tall cells (up to 30 x 30, noisy
     heights, 1-8 cells a staircase at least, flat patches of 2-4 cells), the vectorised
@@ -355,23 +377,132 @@ def test_stairs_cells_agrees_with_plain_loops_on_random_grids() -> None:
     hold stairs and at least a tenth a set that only its flat patch (half the grids get a
     flat block) makes furniture."""
     rng = np.random.default_rng(7)
-    levels = [np.nan, 0.0, 0.05, 0.18, 0.36, 0.54, 0.72, -0.18, -0.36, -0.54, -0.72, 0.9]
-    share = [0.2, 0.3, 0.05, 0.07, 0.07, 0.07, 0.07, 0.04, 0.04, 0.04, 0.04, 0.01]
     with_stairs = with_flat = 0
     for _ in range(60):
-        height, width = (int(v) for v in rng.integers(1, 31, 2))
-        h = rng.choice(levels, size=(height, width), p=share).astype(np.float32)
-        if rng.random() < 0.5:  # a flat block (a furniture top) somewhere
-            i, j, size = (int(v) for v in rng.integers(0, 25, 3) % [height, width, 6])
-            h[i : i + size + 2, j : j + size + 2] = rng.choice([0.36, 0.54])
-        h += (rng.normal(0, 0.02, h.shape) * (rng.random(h.shape) < 0.5)).astype(np.float32)
-        tall = rng.random(h.shape) < 0.05
-        config = FloorConfig(
-            min_cells=int(rng.integers(1, 9)), flat_patch_cells=int(rng.integers(2, 5))
-        )
+        h, tall, config = _random_grid(rng)
         expected = _stairs_by_loops(h, tall, config)
         assert np.array_equal(stairs_cells(h, tall, config), expected)
         with_stairs += bool(expected.any())
         no_flat = replace(config, flat_patch_cells=100)
         with_flat += bool((_stairs_by_loops(h, tall, no_flat) != expected).any())
     assert with_stairs >= 20 and with_flat >= 6
+
+
+def test_a_table_top_is_furniture_only_where_its_labels_are_cleared() -> None:
+    """A 0.45 m table top of 10 x 10 cells (one level: never stairs) beside the bed: judged
+    for every cell, both are furniture; with no cell to clear only the bed is (it rises like
+    stairs, so it is judged anyway), and with one table cell to clear the table is too."""
+    h = np.zeros((50, 70), np.float32)
+    h[:, :50] = _bed()
+    h[20:30, 55:65] = 0.45
+    tall = np.zeros(h.shape, bool)
+    table = np.zeros(h.shape, bool)
+    table[20:30, 55:65] = True
+    _, every = stairs_and_furniture(h, tall, CONFIG)
+    assert np.array_equal(every, (h > 0) & (h < 0.9))
+    _, none = stairs_and_furniture(h, tall, CONFIG, clears=np.zeros(h.shape, bool))
+    assert np.array_equal(none, every & ~table)
+    one = np.zeros(h.shape, bool)
+    one[25, 60] = True
+    labels, some = stairs_and_furniture(h, tall, CONFIG, clears=one)
+    assert np.array_equal(some, every) and not labels.any()
+
+
+def test_restricted_judgements_agree_with_the_whole_one_on_random_grids() -> None:
+    """On 60 random grids with random marks: the labels do not depend on ``clears``, the
+    furniture mask agrees with the whole judgement on every cell to clear and is never wider;
+    marks as category channels (any > 0) judge as the boolean marks do; ``flat_cells`` asked
+    about some cells answers for them as over the whole grid; and a grid padded with unseen
+    cells gets the same labels on the grid (what judging only a window's seen box relies
+    on). At least a tenth of the grids hold a furniture set that the restriction skips."""
+    rng = np.random.default_rng(11)
+    skipped = 0
+    for _ in range(60):
+        h, tall, config = _random_grid(rng)
+        marked = rng.random(h.shape) < 0.01
+        channels = np.stack([marked & (rng.random(h.shape) < 0.5), marked]).astype(np.float32)
+        clears = rng.random(h.shape) < 0.05
+        labels, furniture = stairs_and_furniture(h, tall, config, marked)
+        some_labels, some = stairs_and_furniture(h, tall, config, channels, clears)
+        assert np.array_equal(some_labels, labels)
+        assert np.array_equal(some[clears], furniture[clears]) and not (some & ~furniture).any()
+        skipped += bool((furniture & ~some).any())
+        known = np.isfinite(h)
+        off = known & ~tall & (np.abs(np.where(known, h, 0.0)) > config.floor_tolerance_m)
+        everywhere = flat_cells(h, known, off, config)
+        assert np.array_equal(flat_cells(h, known, off, config, clears), everywhere & clears)
+        padded = np.pad(h, 7, constant_values=np.nan)
+        padded_tall = np.pad(tall, 7)
+        whole = stairs_cells(padded, padded_tall, config)[7:-7, 7:-7]
+        assert np.array_equal(whole, stairs_cells(h, tall, config))
+    assert skipped >= 6
+
+
+def test_surface_heights_agree_with_a_plain_loop_on_random_points() -> None:
+    """300 random points on a 12 x 9 grid (a third above the camera's cut, some off the map),
+    fused into surfaces seen before on some cells: every cell's surface is the highest of
+    its old surface and its points below the cut, and it is tall where its points below the
+    cut span more than ``max_riser_m`` (or was tall already), as plain loops say; some
+    cells become tall and some seen surfaces rise."""
+    rng = np.random.default_rng(3)
+    n, shape, camera_m = 300, (12, 9), 0.88
+    points = FramePoints(
+        pixel=np.arange(n),
+        x_m=np.zeros(n),
+        y_m=np.zeros(n),
+        height_m=rng.uniform(-0.5, 1.2, n),
+        range_m=np.ones(n),
+    )
+    ij = (rng.integers(0, shape[0], n), rng.integers(0, shape[1], n))
+    keep = rng.random(n) < 0.9
+    surface = np.where(rng.random(shape) < 0.3, 0.2, np.nan).astype(np.float32)
+    tall = rng.random(shape) < 0.1
+    before_surface, before_tall = surface.copy(), tall.copy()
+    expected_surface, expected_tall = surface.copy(), tall.copy()
+    for cell in np.ndindex(*shape):
+        on = keep & (ij[0] == cell[0]) & (ij[1] == cell[1])
+        values = points.height_m[on & (points.height_m < camera_m - CONFIG.below_camera_margin_m)]
+        values = values.astype(np.float32)
+        if len(values):
+            expected_surface[cell] = np.fmax(expected_surface[cell], values.max())
+            expected_tall[cell] |= values.max() - values.min() > CONFIG.max_riser_m
+    surface_heights(points, camera_m, keep, ij, surface, tall, CONFIG)
+    assert np.array_equal(surface, expected_surface, equal_nan=True)
+    assert np.array_equal(tall, expected_tall)
+    assert (tall & ~before_tall).any() and (surface > np.nan_to_num(before_surface, nan=9)).any()
+
+
+def test_graph_components_of_a_hand_made_graph() -> None:
+    """Six nodes, edges 0-3, 5-3 and 2-1 (one twice, one a loop on 4): three sets, numbered
+    by their lowest node ({0, 3, 5} 0, {1, 2} 1, {4} 2); no edge at all: one set a node."""
+    a, b = np.array([0, 5, 2, 1, 4]), np.array([3, 3, 1, 2, 4])
+    count, labels = graph_components(6, a, b)
+    assert count == 3 and labels.tolist() == [0, 1, 1, 0, 2, 0]
+    empty = np.zeros(0, np.int64)
+    count, labels = graph_components(3, empty, empty)
+    assert count == 3 and labels.tolist() == [0, 1, 2]
+
+
+def test_graph_components_agree_with_scipy_on_random_graphs() -> None:
+    """On 200 random graphs (1-300 nodes, 0-2 edges a node, nodes numbered at random, as
+    well as grid graphs of long snaking sets numbered row by row): the same sets and labels
+    as scipy's ``connected_components``, and some graphs hold a set of 50 nodes or more."""
+    rng = np.random.default_rng(5)
+    large = 0
+    for trial in range(200):
+        if trial % 2:
+            n = int(rng.integers(1, 301))
+            m = int(rng.integers(0, 2 * n + 1))
+            a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+        else:  # a grid's 4-neighbours, most of the edges kept: snakes and blobs
+            side = int(rng.integers(2, 25))
+            ids = np.arange(side * side).reshape(side, side)
+            a = np.concatenate([ids[:, :-1].ravel(), ids[:-1].ravel()])
+            b = np.concatenate([ids[:, 1:].ravel(), ids[1:].ravel()])
+            keep = rng.random(len(a)) < 0.6
+            a, b, n = a[keep], b[keep], side * side
+        expected = connected_components(coo_matrix((np.ones(len(a)), (a, b)), (n, n)), False)
+        count, labels = graph_components(n, a, b)
+        assert count == expected[0] and np.array_equal(labels, expected[1])
+        large += bool(np.bincount(labels).max() >= 50)
+    assert large >= 20

@@ -49,8 +49,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from fsenav.mapping.projection import CellBox, FramePoints
 
@@ -227,8 +225,9 @@ def surface_heights(
     surface_m: NDArray[np.float32],
     tall: NDArray[np.bool_],
     config: FloorConfig,
-) -> None:
-    """Fuse one frame's points into ``surface_m`` (max; NaN = never seen) and ``tall``, in place.
+) -> CellBox | None:
+    """Fuse one frame's points into ``surface_m`` (max; NaN = never seen) and ``tall``, in place;
+    the box of the cells fused (None: no point was below the camera).
 
     Args:
         points: the frame's points, heights above the storey's floor.
@@ -241,20 +240,25 @@ def surface_heights(
     """
     use = keep & (points.height_m < camera_height_m - config.below_camera_margin_m)
     i, j = cell_ij[0][use], cell_ij[1][use]
-    flat = i * surface_m.shape[1] + j
+    if len(i) == 0:
+        return None
     heights = points.height_m[use].astype(np.float32)
-    if len(flat) == 0:
-        return
-    # the frame's points sorted by cell, then height: each cell's run starts at its lowest
-    # point and ends at its highest (no full-grid scratch arrays: the frame hits few cells)
-    order = np.lexsort((heights, flat))
-    flat, heights = flat[order], heights[order]
-    first = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
-    last = np.r_[first[1:], len(flat)] - 1
-    hit, low, best = flat[first], heights[first], heights[last]
-    view = surface_m.reshape(-1)
-    view[hit] = np.fmax(view[hit], best)
-    tall.reshape(-1)[hit] |= best - low > config.max_riser_m
+    # each hit cell's lowest and highest point, gathered on scratch arrays the size of the box
+    # of the frame's cells (a frame hits its vision box at most, not the whole grid)
+    box = CellBox(int(i.min()), int(j.min()), int(i.max()) + 1, int(j.max()) + 1)
+    width = box.j1 - box.j0
+    index = (i - box.i0) * width + (j - box.j0)
+    best = np.full(box.shape[0] * width, -np.inf, np.float32)
+    low = np.full(box.shape[0] * width, np.inf, np.float32)
+    np.maximum.at(best, index, heights)
+    np.minimum.at(low, index, heights)
+    hit = np.flatnonzero(np.bincount(index, minlength=len(best)))
+    rows, cols = np.divmod(hit, width)
+    best, low = best[hit], low[hit]
+    view = surface_m[box.slices]
+    view[rows, cols] = np.fmax(view[rows, cols], best)
+    tall[box.slices][rows, cols] |= best - low > config.max_riser_m
+    return box
 
 
 def stairs_cells(
@@ -267,14 +271,15 @@ def stairs_cells(
         tall: (H, W) cells that held a vertical face (never stairs).
         config: the thresholds of the module docstring.
     """
-    return stairs_and_furniture(surface_m, tall, config)[0]
+    return stairs_and_furniture(surface_m, tall, config, clears=np.zeros(tall.shape, bool))[0]
 
 
 def stairs_and_furniture(
     surface_m: NDArray[np.float32],
     tall: NDArray[np.bool_],
     config: FloorConfig,
-    marked: NDArray[np.bool_] | None = None,
+    marked: NDArray[np.generic] | None = None,
+    clears: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
     """:func:`stairs_cells`, and (H, W) bool the cells of sets found to be furniture, which a
     caller judging part of a map clears wherever they lie (a bed judged stairs from its
@@ -284,49 +289,133 @@ def stairs_and_furniture(
     ``marked`` cells (those the semantic map gives a category): a marked cell joins its
     neighbours like any other, so the parts of a bed it touches (pillows beside a mattress
     mapped as bed) go with it rather than standing alone as a flight.
+
+    Args:
+        surface_m: (H, W) surface heights above the storey's floor (NaN = unknown).
+        tall: (H, W) cells that held a vertical face (never stairs).
+        config: the thresholds of the module docstring.
+        marked: (H, W) bool, or (C, H, W) whose cells are marked where a channel is > 0 (the
+            semantic map's category channels on the same cells, read only where needed);
+            None: no cell is.
+        clears: (H, W) bool the cells whose labels the caller clears where their set is
+            furniture; None: every cell. Only the sets holding one of them, or large and
+            rising enough to be stairs, are judged for furniture (the flat-top filters and
+            the marks, most of the cost, then skip the many sets of clutter that are
+            neither): the furniture mask is exact on those and False on the others.
     """
-    known = np.isfinite(surface_m)
-    h = np.where(known, surface_m, 0.0)
-    off = known & (np.abs(h) > config.floor_tolerance_m) & ~tall
+    off = np.abs(surface_m) > config.floor_tolerance_m  # NaN (unseen) is never off
+    off &= ~tall
     out = np.zeros(surface_m.shape, np.int8)
     flat_out = np.zeros(surface_m.shape, bool)
     cells = np.flatnonzero(off)  # row-major: the off-floor cells are few, pairs found on them
-    n = len(cells)
-    if n == 0:
+    if len(cells) == 0:
         return out, flat_out
-    height, width = surface_m.shape
-    ci, cj = np.divmod(cells, width)
-    values = h.reshape(-1)[cells]
-    rows, cols = [], []
-    # right, down, and two apart across one unseen cell (right, down)
-    for di, dj in ((0, 1), (1, 0), (0, 2), (2, 0)):
-        a = np.flatnonzero((ci + di < height) & (cj + dj < width))
-        pos = np.minimum(np.searchsorted(cells, cells[a] + di * width + dj), n - 1)
-        both = (cells[pos] == cells[a] + di * width + dj) & (
-            np.abs(values[a] - values[pos]) <= config.max_riser_m
-        )
-        if di == 2 or dj == 2:
-            both &= ~known.reshape(-1)[cells[a] + (di // 2) * width + dj // 2]
-        rows.append(a[both])
-        cols.append(pos[both])
-    r, c = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(r), np.int8), (r, c)), shape=(n, n))
-    count, labels = connected_components(graph, directed=False)
-    furniture = np.zeros(count, bool)
-    furniture[labels[flat_cells(h, known, off, config).reshape(-1)[cells]]] = True
-    if marked is not None:
-        furniture[labels[marked.reshape(-1)[cells]]] = True
+    heights = surface_m.reshape(-1)
+    count, labels = _stair_sets(cells, heights, surface_m.shape, config)
+    values = heights[cells]
     hi = np.full(count, -np.inf)
     lo = np.full(count, np.inf)
     np.maximum.at(hi, labels, values)
     np.minimum.at(lo, labels, values)
-    big = (np.bincount(labels, minlength=count) >= config.min_cells) & ~furniture
+    big = np.bincount(labels, minlength=count) >= config.min_cells
     up = big & (lo > 0) & (lo <= config.max_foot_m) & (hi >= config.min_rise_m)
     down = big & (hi < 0) & (hi >= -config.max_foot_m) & (lo <= -config.min_rise_m)
+    judged = up | down
+    if clears is None:
+        judged[:] = True
+    else:
+        judged[labels[clears.reshape(-1)[cells]]] = True
+    furniture = _furniture_sets(surface_m, off, cells, labels, judged, config, marked)
+    up &= ~furniture
+    down &= ~furniture
     sign = np.where(up, 1, np.where(down, -1, 0)).astype(np.int8)
     out.reshape(-1)[cells] = sign[labels]
     flat_out.reshape(-1)[cells] = furniture[labels]
     return out, flat_out
+
+
+def _stair_sets(
+    cells: NDArray[np.intp],
+    heights_m: NDArray[np.floating],
+    shape: tuple[int, int],
+    config: FloorConfig,
+) -> tuple[int, NDArray[np.intp]]:
+    """The sets of :func:`stairs_cells` (see the module doc) as ``(count, label of each of
+    the off-floor cells)``: ``cells`` ascending flat indices into ``heights_m``, the
+    row-major (NaN = unseen) heights of a grid of ``shape``."""
+    n = len(cells)
+    height, width = shape
+    ci, cj = np.divmod(cells, width)
+    values = heights_m[cells]
+    # each cell's neighbour right, down, and two apart across one unseen cell (right, down),
+    # all four at once: (cell, step) pairs whose neighbour lies on the grid
+    di, dj = np.array([0, 1, 0, 2]), np.array([1, 0, 2, 0])
+    a, step = np.nonzero((ci[:, None] + di < height) & (cj[:, None] + dj < width))
+    target = cells[a] + (di * width + dj)[step]
+    pos = np.minimum(np.searchsorted(cells, target), n - 1)
+    both = (cells[pos] == target) & (np.abs(values[a] - values[pos]) <= config.max_riser_m)
+    apart = step >= 2  # the cell between must be unseen
+    both[apart] &= ~np.isfinite(heights_m[(cells[a[apart]] + target[apart]) // 2])
+    return graph_components(n, a[both], pos[both])
+
+
+def graph_components(
+    nodes: int, a: NDArray[np.integer], b: NDArray[np.integer]
+) -> tuple[int, NDArray[np.intp]]:
+    """Connected sets of the undirected graph on ``nodes`` nodes with edges ``(a[e], b[e])``:
+    ``(count, (nodes,) label of each node)``, labels numbered by each set's lowest node.
+
+    Each round hooks every root to the lowest root it shares an edge with, then points every
+    node at its root; the rounds end when no edge joins two roots. On the few hundred
+    off-floor cells of a judged box this takes a handful of array operations, where scipy's
+    ``connected_components`` spent most of its millisecond building and checking sparse
+    matrices.
+    """
+    parent = np.arange(nodes)
+    while True:
+        root_a, root_b = parent[a], parent[b]
+        joined = root_a != root_b
+        if not joined.any():
+            break
+        low = np.minimum(root_a[joined], root_b[joined])
+        high = np.maximum(root_a[joined], root_b[joined])
+        np.minimum.at(parent, high, low)
+        while True:  # point every node at its root (parents only ever lower)
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    root = parent == np.arange(nodes)  # a set's root is its lowest node
+    return int(root.sum()), (np.cumsum(root) - 1)[parent]
+
+
+def _furniture_sets(
+    surface_m: NDArray[np.floating],
+    off: NDArray[np.bool_],
+    cells: NDArray[np.intp],
+    labels: NDArray[np.intp],
+    judged: NDArray[np.bool_],
+    config: FloorConfig,
+    marked: NDArray[np.generic] | None,
+) -> NDArray[np.bool_]:
+    """(count,) bool: which ``judged`` sets are furniture (a flat patch or a marked cell in
+    them; see :func:`stairs_and_furniture`), False for the sets not judged."""
+    furniture = np.zeros(len(judged), bool)
+    need = judged[labels]
+    if not need.any():
+        return furniture
+    wanted = cells[need]
+    centres = np.zeros(off.shape, bool)
+    centres.reshape(-1)[wanted] = True
+    known = np.isfinite(surface_m)
+    flat = flat_cells(surface_m, known, off, config, centres).reshape(-1)[wanted]
+    furniture[labels[need][flat]] = True
+    if marked is not None:
+        channels = marked[None] if marked.ndim == 2 else marked
+        if len(channels):
+            i, j = np.divmod(wanted, off.shape[1])
+            furniture[labels[need][channels[:, i, j].max(axis=0) > 0]] = True
+    return furniture
 
 
 def flat_cells(
@@ -334,6 +423,7 @@ def flat_cells(
     known: NDArray[np.bool_],
     off: NDArray[np.bool_],
     config: FloorConfig,
+    centres: NDArray[np.bool_] | None = None,
 ) -> NDArray[np.bool_]:
     """(H, W) bool: off-floor cells at most ``flat_max_m`` from the floor at the centre of a
     ``flat_patch_cells`` square whose seen cells are all off-floor, at least
@@ -345,17 +435,20 @@ def flat_cells(
         known: (H, W) the seen cells.
         off: (H, W) the seen off-floor, not tall cells (another seen cell breaks a patch).
         config: the patch, its tolerance, ``flat_seen_share`` and ``flat_max_m``.
+        centres: (H, W) bool the only cells asked about (None: every cell); the others are
+            False.
     """
     k = config.flat_patch_cells
     out = np.zeros(off.shape, bool)
-    held = mask_box(off)
+    asked = off if centres is None else off & centres
+    held = mask_box(asked)
     if min(off.shape) < k or held is None:
         return out
     # Only off-floor cells can be flat, and a filter at one reads k // 2 cells round it: the
-    # box of the off-floor cells widened by that is all the filters need (the same result at
-    # a fraction of a judged box's cells; beyond the array's edge both read the constant).
+    # box of the cells asked about widened by that is all the filters need (the same result
+    # at a fraction of a judged box's cells; beyond the array's edge both read the constant).
     box = held.grown(k // 2 + 1, off.shape).slices
-    out[box] = _flat_in(heights_m[box], known[box], off[box], config)
+    out[box] = _flat_in(heights_m[box], known[box], off[box], config) & asked[box]
     return out
 
 
@@ -420,6 +513,7 @@ def stairway_cells(
 __all__ = [
     "FloorConfig",
     "flat_cells",
+    "graph_components",
     "mask_box",
     "refine_floor",
     "seen_box",
