@@ -1,6 +1,7 @@
 """Projection of one frame: vectorised binning equals a per-pixel loop; geometry; bad input."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from fsenav.mapping.projection import (
     FrameProjection,
     MapInputError,
     ProjectionConfig,
+    frame_points,
     project_frame,
     vision_box,
 )
@@ -208,3 +210,45 @@ def test_a_grown_box_stays_on_its_grid() -> None:
     assert box.grown(3, (20, 10)) == CellBox(0, 2, 9, 10)
     assert box.grown(0, (20, 10)) == box
     assert CellBox(10, 3, 12, 4).grown(2, (20, 10)).shape == (6, 5)
+
+
+def test_boxes_intersect_in_the_cells_they_share() -> None:
+    """intersection is the overlap, the box itself inside a larger one, and None for boxes
+    that only touch at an edge or lie apart."""
+    box = CellBox(2, 5, 6, 9)
+    assert box.intersection(CellBox(4, 0, 10, 7)) == CellBox(4, 5, 6, 7)
+    assert box.intersection(CellBox(0, 0, 20, 20)) == box
+    assert box.intersection(CellBox(6, 5, 8, 9)) is None
+    assert box.intersection(CellBox(0, 10, 3, 12)) is None
+
+
+def test_points_under_another_camera_are_those_of_its_frame_bit_for_bit() -> None:
+    """A frame's points at 0.88 m re-heighted to 1.3 m, the pixels of a removed block left
+    out, are exactly (every field, every bit) the points of the frame with that block's
+    returns removed at 1.3 m; with every pixel kept, of the whole frame at 1.3 m. The
+    projection made from them is the one made from the depth."""
+    rng = np.random.default_rng(2)
+    depth = room_depth(CAM, Pose2D(0.2, 0.1, 0.4), (-9, 2, -9, 9), 0.88, 5.0)
+    depth *= rng.uniform(0.9, 1.1, depth.shape).astype(np.float32)
+    pose = Pose2D(0.2, 0.1, 0.4)
+    points = frame_points(depth, pose, CAM, 0.88, 5.0)
+    cut = depth.copy()
+    cut[40:70, 60:100] = 0.0
+    keep = cut.reshape(-1)[points.pixel] > 0
+    fields = ("pixel", "x_m", "y_m", "height_m", "range_m", "drop_m")
+    for expected, got in (
+        (frame_points(cut, pose, CAM, 1.3, 5.0), points.under_camera(1.3, keep)),
+        (frame_points(depth, pose, CAM, 1.3, 5.0), points.under_camera(1.3)),
+    ):
+        for name in fields:
+            assert np.array_equal(getattr(expected, name), getattr(got, name)), name
+    assert 0 < keep.sum() < len(keep)
+    cfg = replace(MapperConfig().projection, camera_height_m=1.3)
+    scores = (rng.random((2, 120, 160)) > 0.5).astype(np.float32)
+    direct = project_frame(cut, scores, pose, CAM, GRID, cfg)
+    given_points = project_frame(
+        cut, scores, pose, CAM, GRID, cfg, points=points.under_camera(1.3, keep)
+    )
+    for name in ("obstacle", "explored", "categories"):
+        assert np.array_equal(getattr(direct, name), getattr(given_points, name)), name
+    assert direct.obstacle.any() and direct.explored.any()

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -100,6 +100,16 @@ class CellBox:
             min(self.j1 + cells, shape[1]),
         )
 
+    def intersection(self, other: CellBox) -> CellBox | None:
+        """The cells in both boxes (None when they share none)."""
+        box = CellBox(
+            max(self.i0, other.i0),
+            max(self.j0, other.j0),
+            min(self.i1, other.i1),
+            min(self.j1, other.j1),
+        )
+        return box if box.i0 < box.i1 and box.j0 < box.j1 else None
+
     def union(self, other: CellBox | None) -> CellBox:
         """The smallest box holding this one and ``other`` (this one when None)."""
         if other is None:
@@ -122,6 +132,8 @@ class FramePoints:
         y_m: (N,) map-frame ``y``.
         height_m: (N,) height above the floor.
         range_m: (N,) ground-plane distance from the camera.
+        drop_m: (N,) how far below the camera each point lies (``height_m`` is the camera's
+            height less it); None when not kept.
     """
 
     pixel: NDArray[np.int64]
@@ -129,6 +141,26 @@ class FramePoints:
     y_m: FloatArray
     height_m: FloatArray
     range_m: FloatArray
+    drop_m: FloatArray | None = None
+
+    def under_camera(self, camera_height_m: float, keep: BoolArray | None = None) -> FramePoints:
+        """The points (only ``keep``'s, if given) with heights under a camera
+        ``camera_height_m`` above the floor: bit for bit what :func:`frame_points` gives at
+        that height for the same depth with the other pixels' returns removed (the rays and
+        the drops do not change), for a caller that needs a frame's points at two heights."""
+        if self.drop_m is None:
+            raise ValueError("FramePoints.under_camera: these points keep no drop_m")
+        if keep is None:
+            return replace(self, height_m=camera_height_m - self.drop_m)
+        drop_m = self.drop_m[keep]
+        return FramePoints(
+            pixel=self.pixel[keep],
+            x_m=self.x_m[keep],
+            y_m=self.y_m[keep],
+            height_m=camera_height_m - drop_m,
+            range_m=self.range_m[keep],
+            drop_m=drop_m,
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -293,14 +325,15 @@ def frame_points(
     w = intrinsics.width_px
     forward = z
     left = -u_slope[pixel % w] * z
-    height = camera_height_m - v_slope[pixel // w] * z
+    drop = v_slope[pixel // w] * z
     c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
     return FramePoints(
         pixel=pixel,
         x_m=pose.x_m + c * forward - s * left,
         y_m=pose.y_m + s * forward + c * left,
-        height_m=height,
+        height_m=camera_height_m - drop,
         range_m=np.hypot(forward, left),
+        drop_m=drop,
     )
 
 
@@ -391,6 +424,7 @@ def project_frame(
     grid: GridSpec,
     config: ProjectionConfig,
     num_categories: int | None = None,
+    points: FramePoints | None = None,
 ) -> FrameProjection:
     """Project one frame onto ``grid`` (paper III.C: point cloud -> height band -> top-down map).
 
@@ -402,6 +436,9 @@ def project_frame(
         grid: the grid to bin into (metres <-> cells).
         config: thresholds and ranges.
         num_categories: the ``C`` that ``category_scores`` must have (``None``: any).
+        points: the frame's points when the caller made them already (:func:`frame_points`
+            of ``depth_m`` at ``config.camera_height_m`` and ``config.max_depth_m``, or
+            :meth:`FramePoints.under_camera`); None: made here.
 
     Returns:
         The frame's evidence inside the box of cells within the vision range of the agent.
@@ -415,7 +452,8 @@ def project_frame(
     intrinsics = validate_intrinsics(intrinsics)
     depth = validate_depth(depth_m, intrinsics)
     scores = validate_scores(category_scores, (depth.shape[0], depth.shape[1]), num_categories)
-    points = frame_points(depth, pose, intrinsics, config.camera_height_m, config.max_depth_m)
+    if points is None:
+        points = frame_points(depth, pose, intrinsics, config.camera_height_m, config.max_depth_m)
     box = vision_box(grid, pose, config.vision_range_m)
     flat, inside = _flat_box_index(points.x_m, points.y_m, grid, box)
     keep = inside & (points.range_m <= config.vision_range_m)

@@ -41,6 +41,7 @@ from fsenav.core.geometry import CameraIntrinsics, Pose2D
 from fsenav.core.grid import GridSpec
 from fsenav.core.habitat import CAMERA_HEIGHT_M, MAX_DEPTH_M
 from fsenav.mapping.projection import (
+    FramePoints,
     FrameProjection,
     MapInputError,
     ProjectionConfig,
@@ -302,6 +303,7 @@ class SemanticMapper:
         pose: Pose2D,
         intrinsics: CameraIntrinsics,
         projection: ProjectionConfig | None = None,
+        points: FramePoints | None = None,
     ) -> None:
         """Fuse one frame into the map (max over time) and move the agent to ``pose``.
 
@@ -317,6 +319,8 @@ class SemanticMapper:
             projection: this frame's projection settings when they are not the config's (an
                 agent on stairs: its camera higher above the storey's floor); None: the
                 config's.
+            points: the frame's points when the caller made them already (see
+                :func:`~fsenav.mapping.projection.project_frame`); None: made here.
 
         Raises:
             MapInputError: wrong type, shape or dtype, NaN or negative depth, scores outside
@@ -330,6 +334,7 @@ class SemanticMapper:
             self._global_grid,
             self._projection if projection is None else projection,
             num_categories=self._config.num_categories,
+            points=points,
         )
         self.fuse_projection(frame, pose)
 
