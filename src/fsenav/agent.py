@@ -93,7 +93,13 @@ from fsenav.mapping.floors import (
     storey_at,
     surface_heights,
 )
-from fsenav.mapping.projection import CellBox, ProjectionConfig, frame_points, vision_box
+from fsenav.mapping.projection import (
+    CellBox,
+    FramePoints,
+    ProjectionConfig,
+    frame_points,
+    vision_box,
+)
 from fsenav.perception.segmenter import GroundTruthSegmenter, Segmenter
 from fsenav.planning import (
     EmptyGoalError,
@@ -208,6 +214,7 @@ class StoreyMaps:
         stairs_floor_m: the storey's floor ``stairs`` was judged against (None = never).
         stairs_box: the cells whose surfaces changed since ``stairs_version`` (the vision
             boxes of the frames fused since, as one rectangle; None = none).
+        seen: the box of every cell with a surface (None = none yet): no stairs outside.
         below: (G, G) bool stairwell cues: cells where a point was seen more than
             ``cue_depth_m`` below the floor from the floor.
         stairwell_goals: stairwell goals chosen on this storey.
@@ -223,6 +230,7 @@ class StoreyMaps:
     stairs_version: int = -1
     stairs_floor_m: float | None = None
     stairs_box: CellBox | None = None
+    seen: CellBox | None = None
     below: NDArray[np.bool_] | None = None
     stairwell_goals: int = 0
 
@@ -421,11 +429,12 @@ class NavAgent:
             self._follow_storey(elevation_m, pose)
         self._observe_motion(pose)
         depth_m = self._depth_metres(small["depth"])
-        projection = None
+        projection, points = None, None
         if elevation_m is not None:  # stairs mapped; other storeys' points left out
-            depth_m = self._map_surface(depth_m, pose)
             projection = self._stairs_projection()
-        self.mapper.update(depth_m, scores, pose, self._intrinsics, projection)
+            camera_m = (projection or self.config.mapper.projection).camera_height_m
+            depth_m, points = self._map_surface(depth_m, pose, camera_m)
+        self.mapper.update(depth_m, scores, pose, self._intrinsics, projection, points)
         if self.config.verify.enabled:  # what a verification view re-reads
             self.state.frame_depth_m, self.state.frame_scores = depth_m, scores
         self._observed(pose, int(np.asarray(observations["objectgoal"]).reshape(-1)[0]))
@@ -746,9 +755,13 @@ class NavAgent:
             np.zeros((g, g), np.int8),
         )
 
-    def _map_surface(self, depth_m: NDArray[np.float32], pose: Pose2D) -> NDArray[np.float32]:
+    def _map_surface(
+        self, depth_m: NDArray[np.float32], pose: Pose2D, mapper_camera_m: float
+    ) -> tuple[NDArray[np.float32], FramePoints]:
         """Fuse the frame's surface heights into the current storey's (stairs detection);
-        the depth with other storeys' pixels set to "no return".
+        the depth with other storeys' pixels set to "no return", and its points as the
+        mapper projects them (its camera ``mapper_camera_m`` above the storey's floor: the
+        frame's points are made once).
 
         Surface heights are elevations (above the start; a refined floor leaves them right);
         the cut is by the height above the storey's floor. Points
@@ -768,7 +781,9 @@ class NavAgent:
         g = grid.size_cells
         keep = (points.range_m <= mapper.vision_range_m) & (i >= 0) & (i < g) & (j >= 0) & (j < g)
         maps = self.state.storeys[self.state.storey]
-        surface_heights(points, camera_m, keep, (i, j), maps.surface_m, maps.tall, floors)
+        fused = surface_heights(points, camera_m, keep, (i, j), maps.surface_m, maps.tall, floors)
+        if fused is not None:
+            maps.seen = fused.union(maps.seen)
         maps.stairs_box = vision_box(grid, pose, mapper.vision_range_m).union(maps.stairs_box)
         above_m = points.height_m - self.state.storey_floors_m[self.state.storey]
         if abs(rise_m) <= floors.floor_tolerance_m:  # a stairwell cue, seen from the floor
@@ -781,10 +796,10 @@ class NavAgent:
         if abs(rise_m) > floors.floor_tolerance_m:
             other |= above_m > floors.min_storey_height_m
         if not other.any():
-            return depth_m
+            return depth_m, points.under_camera(mapper_camera_m)
         cut = depth_m.copy()
         cut.reshape(-1)[points.pixel[other]] = 0.0
-        return cut
+        return cut, points.under_camera(mapper_camera_m, ~other)
 
     def _stairs_local(self) -> NDArray[np.int8] | None:
         """The current storey's stairs in the local window (None without ``elevation``; a
@@ -804,7 +819,7 @@ class NavAgent:
             floor_m = state.storey_floors_m[state.storey]
             box = maps.stairs_box
             if maps.stairs_floor_m != floor_m:
-                box = seen_box(maps.surface_m)
+                box = maps.seen
             if box is not None:
                 self._judge_stairs(maps, box, floor_m)
             maps.stairs_floor_m, maps.stairs_box = floor_m, None
@@ -824,13 +839,34 @@ class NavAgent:
         """
         floors = self.config.floors
         grow = math.ceil(floors.stairs_context_m / self.config.mapper.cell_m)
-        judged = box.grown(grow, maps.stairs.shape)
+        if maps.seen is None:
+            return
+        # seen cells only: the others hold no stairs and join no set (the same labels)
+        judged = box.grown(grow, maps.stairs.shape).intersection(maps.seen)
+        if judged is None:
+            return
         i0, j0 = judged.i0, judged.j0
         surface = maps.surface_m[judged.slices] - floor_m
-        marked = self._marked(maps, surface, (i0, j0))
-        labels, furniture = stairs_and_furniture(surface, maps.tall[judged.slices], floors, marked)
-        maps.stairs[box.slices] = labels[box.i0 - i0 : box.i1 - i0, box.j0 - j0 : box.j1 - j0]
+        labels, furniture = stairs_and_furniture(
+            surface,
+            maps.tall[judged.slices],
+            floors,
+            self._categories(maps, judged),
+            maps.stairs[judged.slices] != 0,  # the labels a furniture set loses
+        )
+        inner = box.intersection(judged)
+        if inner is not None:
+            rows = slice(inner.i0 - i0, inner.i1 - i0)
+            maps.stairs[inner.slices] = labels[rows, inner.j0 - j0 : inner.j1 - j0]
         maps.stairs[judged.slices][furniture] = 0  # a bed seen whole: no stair label anywhere
+
+    @staticmethod
+    def _categories(maps: StoreyMaps, box: CellBox) -> NDArray[np.float32]:
+        """(C, h, w) view of the storey's category channels on ``box`` (a cell any of them
+        marks is furniture, never stairs)."""
+        first = FIRST_CATEGORY_CHANNEL
+        categories = maps.mapper.global_map[first : first + maps.mapper.config.num_categories]
+        return categories[:, box.i0 : box.i1, box.j0 : box.j1]
 
     def _marked(
         self, maps: StoreyMaps, surface_m: NDArray[np.floating], offset_ij: tuple[int, int]
@@ -997,9 +1033,7 @@ class NavAgent:
         window = self._local(maps.surface_m) - state.storey_floors_m[state.storey]
         stored = self._stairs_local()
         assert stored is not None
-        marked = self._marked(maps, window, self.mapper.local_offset_ij)
-        tall = self._local(maps.tall)
-        relative, _ = stairs_and_furniture(window - rise_m, tall, floors, marked)
+        relative = self._stairs_from(maps, window, rise_m)
         stairs = np.where((stored == way) | (relative == way), way, 0).astype(np.int8)
         beyond = (
             way * np.where(np.isfinite(window), window, 0.0)
@@ -1014,6 +1048,29 @@ class NavAgent:
         if len(cells) == 0:
             return None
         return self._local_goal(cells, "stairs")
+
+    def _stairs_from(
+        self, maps: StoreyMaps, window_m: NDArray[np.floating], rise_m: float
+    ) -> NDArray[np.int8]:
+        """The stairs of the local window judged ``rise_m`` above the storey's floor
+        (``window_m``: its heights above the floor), on the box of its seen cells only: the
+        same labels as on the whole window (no set reaches an unseen cell), at a fraction of
+        its cells. Cells off the storey's floor that the semantic map marks are furniture."""
+        labels = np.zeros(window_m.shape, np.int8)
+        seen = seen_box(window_m)
+        if seen is None:
+            return labels
+        i0, j0 = self.mapper.local_offset_ij
+        grid = CellBox(i0 + seen.i0, j0 + seen.j0, i0 + seen.i1, j0 + seen.j1)
+        crop_m = window_m[seen.slices]
+        labels[seen.slices], _ = stairs_and_furniture(
+            crop_m - rise_m,
+            maps.tall[grid.slices],
+            self.config.floors,
+            self._marked(maps, crop_m, (grid.i0, grid.j0)),
+            np.zeros(seen.shape, bool),  # labels only: no furniture to clear
+        )
+        return labels
 
     def _along_goal(self) -> LongTermGoal | None:
         """On the stairs away from the storey with no flight seen onward and a look round
