@@ -228,13 +228,15 @@ def test_off_the_agent_keeps_no_frames(env: ObjectNavEnv) -> None:
 
 
 def test_the_flags_make_the_agent_config() -> None:
-    """`eval` and `demo` flags set the mapper's evidence, the component size and every
-    verification setting; without them the config is the default one."""
+    """`eval` and `demo` flags set the mapper's evidence, the component size, every
+    verification setting and when a new storey comes first; without them the config is the
+    default one."""
     parser = build_parser()
     flags = [
         "--category-min-frames", "2", "--category-score-threshold", "0.6",
         "--target-min-cells", "5", "--verify", "--verify-views", "3",
         "--verify-min-goal-share", "0.4", "--verify-max-steps", "9",
+        "--new-storey-after-steps", "0",
     ]  # fmt: skip
     for argv in (["eval", "--method", "frontier", "--out", "o"], ["demo"]):
         assert agent_config(parser.parse_args(argv)) == AgentConfig()
@@ -245,6 +247,10 @@ def test_the_flags_make_the_agent_config() -> None:
         )
         assert config.target_min_cells == 5
         assert config.verify == VerifyConfig(enabled=True, views=3, min_goal_share=0.4, max_steps=9)
+        assert config.floors.new_storey_after_steps == 0
+        assert config.floors.max_storey_visits == AgentConfig().floors.max_storey_visits
+    with pytest.raises(SystemExit):  # a negative step count is a usage error
+        parser.parse_args(["demo", "--new-storey-after-steps", "-1"])
 
 
 def test_the_verification_settings_reach_the_agent_and_the_summary(tmp_path: Path) -> None:

@@ -166,3 +166,23 @@ def test_tune_grid_runs_one_evaluation_per_point_and_resumes(
     assert json.loads(capsys.readouterr().out.splitlines()[-1]) == out
     assert main([*args[:-5], "--set", "seg=gt", "--out", str(tmp_path), "--json"]) != 0
     assert "expected FLAG=V1,V2 with FLAG one of" in capsys.readouterr().err
+
+
+def test_tune_grid_sweeps_the_storey_rule_with_the_elevation_observation(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--elevation`` reaches every point's run and ``new-storey-after-steps`` is an axis: the
+    point's run records the elevation and its floors setting."""
+    args = [
+        "tune", "grid", "--method", "frontier", "--split", "val", "--dataset-dir", str(DATASET),
+        "--episodes", "1", "--workers", "1", "--seg", "gt", "--elevation",
+        "--set", "new-storey-after-steps=40", "--out", str(tmp_path), "--json",
+    ]  # fmt: skip
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert out["best"] == "new-storey-after-steps=40"
+    summary = json.loads((tmp_path / out["best"] / "summary.json").read_text())
+    assert summary["config"]["elevation"] is True
+    assert summary["config"]["agent"]["floors"]["new_storey_after_steps"] == 40
+    assert main([*args[:-5], "--set", "new-storey-after-steps=-3", "--out", str(tmp_path)]) != 0
+    assert "bad value '-3'" in capsys.readouterr().err

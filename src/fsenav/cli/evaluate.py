@@ -9,10 +9,11 @@ from pathlib import Path
 
 from fsenav.agent import AgentConfig
 from fsenav.cli.commands import command_help
-from fsenav.cli.common import SubParsers, add_field, positive_int
+from fsenav.cli.common import SubParsers, add_field, non_negative_int, positive_int
 from fsenav.eval.methods import METHODS
 from fsenav.eval.runner import EvalConfig
 from fsenav.mapping import DepthFilterConfig, MapperConfig
+from fsenav.mapping.floors import FloorConfig
 from fsenav.sim.noise import NOISE_PRESETS
 from fsenav.verification import VerifyConfig
 
@@ -74,7 +75,8 @@ def add_agent_arguments(parser: argparse.ArgumentParser) -> None:
     ``--category-min-frames``, ``--category-score-threshold`` (:class:`MapperConfig`),
     ``--target-min-cells`` (:class:`AgentConfig`), ``--verify`` / ``--no-verify`` and one
     ``--verify-NAME`` per other field of :class:`VerifyConfig`, ``--depth-filter`` /
-    ``--no-depth-filter`` (:class:`DepthFilterConfig`); :func:`agent_config` reads them.
+    ``--no-depth-filter`` (:class:`DepthFilterConfig`), ``--new-storey-after-steps``
+    (:class:`FloorConfig`, used only with ``--elevation``); :func:`agent_config` reads them.
     """
     add_field(parser, "--category-min-frames", MapperConfig, "category_min_frames", type=int)
     add_field(
@@ -91,6 +93,12 @@ def add_agent_arguments(parser: argparse.ArgumentParser) -> None:
         parser, "--depth-filter", DepthFilterConfig, "enabled", dest="depth_filter",
         action=argparse.BooleanOptionalAction,
         help="drop isolated depth readings (a stereo camera's flying pixels) before mapping",
+    )  # fmt: skip
+    add_field(
+        parser, "--new-storey-after-steps", FloorConfig, "new_storey_after_steps",
+        type=non_negative_int,
+        help="steps on a storey after which seen stairs to a storey never entered come before "
+        "its frontiers (with --elevation)",
     )  # fmt: skip
 
 
@@ -115,12 +123,14 @@ def agent_config(args: argparse.Namespace) -> AgentConfig:
         category_score_threshold=args.category_score_threshold,
     )
     depth_filter = dataclasses.replace(base.depth_filter, enabled=args.depth_filter)
+    floors = dataclasses.replace(base.floors, new_storey_after_steps=args.new_storey_after_steps)
     return dataclasses.replace(
         base,
         mapper=mapper,
         target_min_cells=args.target_min_cells,
         verify=verify,
         depth_filter=depth_filter,
+        floors=floors,
     )
 
 

@@ -85,6 +85,7 @@ def register(sub: SubParsers) -> None:
     add_seg_argument(grid, EvalConfig)
     add_agent_arguments(grid)
     add_field(grid, "--checkpoint", EvalConfig, "checkpoint", type=Path)
+    add_field(grid, "--elevation", EvalConfig, "elevation", action="store_true")
     grid.add_argument(
         "--set",
         action="append",
@@ -191,7 +192,7 @@ def _grid_axes(parser: argparse.ArgumentParser, sets: list[str]) -> list[tuple[s
     tunable = {
         name
         for name in options
-        if name.startswith(("verify-", "category-", "target-")) and name != "verify"
+        if name.startswith(("verify-", "category-", "target-", "new-storey-")) and name != "verify"
     }
     axes: list[tuple[str, list[str]]] = []
     for text in sets:
@@ -247,6 +248,7 @@ def _grid(args: argparse.Namespace) -> int:
             seg=args.seg,
             checkpoint=args.checkpoint,
             agent=agent_config(point_args),
+            elevation=args.elevation,
         )
         _check_same_settings(out, config)
         points.append(grid_point(settings, run_evaluation(config)))
