@@ -137,7 +137,9 @@ class FloorConfig:
     leaves its storey either way (with ``arrival_ahead_m`` as well: frontier 2 of 10 and on
     the goal's storey in 3, FSE 0 of 10 and on it in 1): the stairs are seldom seen at all
     (from their foot or top only, the sides being walled or guarded by solid panels, as
-    they were then), which limits this rule, not its value."""
+    they were then), which limits this rule, not its value. Doubled (200, ``fsenav tune grid
+    ... --set new-storey-after-steps=100,200`` on a two-storey tune split, FSE, ground truth)
+    it gains 2 episodes of 120, cross-floor ones losing one: within noise, so it stays."""
     arrival_ahead_m: float = 1.0
     """An agent on the stairs that brought it to its storey heads this far straight ahead
     (along the flight, to the storey's floor) rather than for the new storey's frontiers,
