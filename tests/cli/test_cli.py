@@ -279,12 +279,12 @@ def test_demo_tour_writes_video_and_pictures(
 
 def test_demo_records_an_agent_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`demo` runs the trained FSE agent (committed policy and segmenter) on a homes val
-    episode: video, stills, maps and metrics; what it prints and writes says that policy and
-    segmenter were trained in the simple world."""
+    episode: video, stills, maps and metrics; what it prints and writes says that the policy
+    was trained in the simple world and the segmenter in the homes world."""
     assert main(["demo", "--size", "160x120", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert "Policy fse.pt (committed, trained in the simple world)" in printed
-    assert "segmenter rednet_cpu.pt (committed, trained in the simple world)" in printed
+    assert "segmenter rednet_homes.pt (committed, trained in the homes world)" in printed
     assert "episodes of the homes world" in printed
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["episode_id"] == "house_1000002_005"  # val episode 45, as before
@@ -292,7 +292,7 @@ def test_demo_records_an_agent_episode(tmp_path: Path, capsys: pytest.CaptureFix
     assert metrics["config"]["checkpoint"] == str(default_checkpoint("fse", "homes"))
     assert metrics["provenance"]["episodes_world"] == "homes"
     assert metrics["provenance"]["policy"]["trained_in_world"] == "simple"
-    assert metrics["provenance"]["segmenter"]["trained_in_world"] == "simple"
+    assert metrics["provenance"]["segmenter"]["trained_in_world"] == "homes"
     assert metrics["steps"] >= 1 and 0.0 <= metrics["spl"] <= 1.0
     assert Path(metrics["video"]).stat().st_size > 1000
     assert (tmp_path / "house_map.png").exists()

@@ -6,29 +6,40 @@ from pathlib import Path
 
 from fsenav.eval.methods import LEARNED, LEARNED_BY_WORLD
 from fsenav.eval.provenance import run_provenance
-from fsenav.perception.segmenter import DEFAULT_CHECKPOINT
+from fsenav.perception.segmenter import CHECKPOINTS
 
 
-def test_the_committed_fse_agent_on_homes_says_it_was_trained_in_the_simple_world() -> None:
-    """fse with the learned segmenter on a homes split: both parts are the simple world's
-    committed checkpoints, said in one sentence and in the JSON entry."""
+def test_the_committed_fse_agent_on_homes_names_each_part_s_world() -> None:
+    """fse with the learned segmenter on a homes split: the policy is the simple world's, the
+    segmenter the homes world's own, said in one sentence and in the JSON entry."""
     provenance = run_provenance("fse", "learned", LEARNED["fse"], "homes")
     assert provenance.text() == (
-        "Policy fse.pt (committed, trained in the simple world); segmenter rednet_cpu.pt "
-        "(committed, trained in the simple world); episodes of the homes world."
+        "Policy fse.pt (committed, trained in the simple world); segmenter rednet_homes.pt "
+        "(committed, trained in the homes world); episodes of the homes world."
     )
     assert provenance.as_dict() == {
         "episodes_world": "homes",
         "policy": {"checkpoint": str(LEARNED["fse"]), "trained_in_world": "simple"},
-        "segmenter": {"checkpoint": str(DEFAULT_CHECKPOINT), "trained_in_world": "simple"},
+        "segmenter": {"checkpoint": str(CHECKPOINTS["homes"]), "trained_in_world": "homes"},
     }
+
+
+def test_learned_means_the_segmenter_of_the_episodes_world() -> None:
+    """On zoned and old (``default``) splits ``learned`` is the simple world's network, on
+    Habitat's episodes the default world's (homes)."""
+    for world in ("zoned", "default", "simple", "large"):
+        part = run_provenance("frontier", "learned", None, world).segmenter
+        assert part is not None and part.world == "simple", world
+        assert part.checkpoint == str(CHECKPOINTS["simple"])
+    habitat = run_provenance("frontier", "learned", None, None).segmenter
+    assert habitat is not None and habitat.world == "homes"
 
 
 def test_a_world_checkpoint_names_its_own_world() -> None:
     """The zoned semexp checkpoint on the zoned split says zoned; the committed segmenter
     named by its path is still the simple world's."""
     provenance = run_provenance(
-        "semexp", str(DEFAULT_CHECKPOINT), LEARNED_BY_WORLD[("semexp", "zoned")], "zoned"
+        "semexp", str(CHECKPOINTS["simple"]), LEARNED_BY_WORLD[("semexp", "zoned")], "zoned"
     )
     assert provenance.policy is not None and provenance.policy.world == "zoned"
     assert provenance.segmenter is not None and provenance.segmenter.world == "simple"

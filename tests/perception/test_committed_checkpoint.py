@@ -1,4 +1,5 @@
-"""The committed segmenter checkpoint loads and recognises goal objects in val houses."""
+"""The committed segmenter checkpoints load and recognise goal objects in their world's val
+houses."""
 
 from __future__ import annotations
 
@@ -6,28 +7,38 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from fsenav.core.categories import category_id
 from fsenav.core.observations import CameraConfig
-from fsenav.perception.segmenter import DEFAULT_CHECKPOINT, load_segmenter
+from fsenav.perception.segmenter import CHECKPOINTS, default_checkpoint, load_segmenter
 from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.renderer import Renderer, RendererConfig
 
-DATASET = Path(__file__).resolve().parents[2] / "data" / "objectnav"
+DATA = Path(__file__).resolve().parents[2] / "data"
+DATASETS = {"simple": DATA / "objectnav", "homes": DATA / "objectnav-homes"}
 CAMERA = CameraConfig(width_px=160, height_px=120)
 
 
 def test_committed_weights_are_small_and_load() -> None:
-    """The shipped checkpoint exists, stays under the 10 MB limit and builds a segmenter."""
-    assert DEFAULT_CHECKPOINT.stat().st_size < 10 * 2**20
-    assert load_segmenter("learned") is not None
+    """Each shipped checkpoint exists, stays under the 10 MB limit and builds a segmenter;
+    ``learned`` picks the episodes' world's, the simple world's where a world has none."""
+    for path in CHECKPOINTS.values():
+        assert path.stat().st_size < 10 * 2**20
+        assert load_segmenter(str(path)) is not None
+    assert default_checkpoint("homes") == CHECKPOINTS["homes"]
+    assert default_checkpoint("zoned") == default_checkpoint("default") == CHECKPOINTS["simple"]
+    assert default_checkpoint(None) == CHECKPOINTS["homes"]
 
 
-def test_goal_objects_are_found_from_their_view_points() -> None:
-    """Looking at the goal from a view point of 8 val episodes, the learned segmenter's mask of
-    the goal category overlaps the ground truth with IoU > 0.3 on most of them."""
-    env = ObjectNavEnv.from_dataset(DATASET, "val", EnvConfig(camera=CAMERA, semantic_sensor=True))
-    segmenter = load_segmenter("learned")
+@pytest.mark.parametrize("world", sorted(DATASETS))
+def test_goal_objects_are_found_from_their_view_points(world: str) -> None:
+    """Looking at the goal from a view point of 8 val episodes, the world's learned
+    segmenter's mask of the goal category overlaps the ground truth with IoU > 0.3 on most."""
+    env = ObjectNavEnv.from_dataset(
+        DATASETS[world], "val", EnvConfig(camera=CAMERA, semantic_sensor=True)
+    )
+    segmenter = load_segmenter("learned", world=world)
     renderer = Renderer(RendererConfig(CAMERA))
     ious = []
     for index in range(0, 200, 25):

@@ -27,7 +27,7 @@ from fsenav.perception.seg_train import (
     predict_labels,
     train,
 )
-from fsenav.perception.segmenter import GroundTruthSegmenter, LearnedSegmenter
+from fsenav.perception.segmenter import CHECKPOINTS, GroundTruthSegmenter, LearnedSegmenter
 
 K = NUM_CATEGORIES + 1
 
@@ -209,6 +209,20 @@ def test_cli_train_then_eval_prints_json_last(
     assert {"miou", "miou_goal", "per_category_iou", "false_positive_rate"} <= set(report)
     assert set(report["per_category_iou"]) >= set(GOAL_CATEGORIES)
     assert report["frames"] == 12
+
+
+def test_cli_eval_defaults_to_the_checkpoint_of_the_world_it_renders(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """Without --checkpoint, `seg eval` of one world's houses runs that world's committed
+    network (homes: its own; zoned: the simple world's), and says which in its JSON."""
+    for world, trained_in in (("homes", "homes"), ("zoned", "simple")):
+        code = _cli(["seg", "eval", "--split", "val", "--worlds", world, "--houses", "1",
+                     "--frames-per-house", "2", "--json", "--no-progress"])  # fmt: skip
+        assert code == 0
+        report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        assert report["segmenter"] == str(CHECKPOINTS[trained_in]), world
+        assert report["frames"] == 2
 
 
 def test_cli_eval_of_an_unknown_split_is_a_user_error(tmp_path: Path) -> None:

@@ -54,8 +54,9 @@ def add_seg_argument(parser: argparse.ArgumentParser, config: type) -> None:
     """``--seg SPEC``: the segmenter of every map-based method (``config.seg``'s default)."""
     add_field(
         parser, "--seg", config, "seg",
-        help="segmenter of every map-based method: learned (the committed RGB-D network), "
-        "gt (ground truth), FILE.pt or module:fn",
+        help="segmenter of every map-based method: learned (the committed RGB-D network "
+        "trained in the episodes' world, else the simple world's), gt (ground truth), FILE.pt "
+        "or module:fn",
     )  # fmt: skip
 
 

@@ -130,7 +130,8 @@ def _add_eval(sub: Any) -> None:
                         "folder of that name) or a dataset folder")  # fmt: skip
     p.add_argument("--checkpoint", default=None,
                    help="checkpoint .pt, or a segmenter spec (gt, module:callable) "
-                        "(default: the committed checkpoint)")  # fmt: skip
+                        "(default: the committed checkpoint of the one --worlds "
+                        "named, else the default world's)")  # fmt: skip
     _add_render_args(p, houses=10, frames=50)
     p.add_argument(
         "--threshold",
@@ -236,9 +237,10 @@ def _print_goal_confusion(rows: dict[str, dict[str, float]]) -> None:
 def run_eval(args: argparse.Namespace) -> int:
     """``fsenav seg eval``; with ``--json`` the last line is the JSON result."""
     from fsenav.perception.seg_train import evaluate
-    from fsenav.perception.segmenter import DEFAULT_CHECKPOINT
+    from fsenav.perception.segmenter import default_checkpoint
 
-    spec = args.checkpoint or str(DEFAULT_CHECKPOINT)
+    worlds = tuple(args.worlds)
+    spec = args.checkpoint or str(default_checkpoint(worlds[0] if len(worlds) == 1 else None))
     segmenter = load_segmenter(spec, confidence_threshold=args.threshold, device=args.device)
     result = evaluate(segmenter, _eval_frames(args), progress=not args.no_progress)
     report = result.to_json_dict()

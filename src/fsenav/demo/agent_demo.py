@@ -100,7 +100,7 @@ def run_agent_demo(out_dir: Path, config: AgentDemoConfig = AgentDemoConfig()) -
     env = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
     if not 0 <= config.episode < len(env.episodes):
         raise FsenavError(f"--episode {config.episode} is outside 0..{len(env.episodes) - 1}")
-    agent = make_agent(config.method, config.seg, config.agent, config.checkpoint)
+    agent = make_agent(config.method, config.seg, config.agent, config.checkpoint, world)
     if not isinstance(agent, NavAgent):
         raise FsenavError(f"the demo draws the agent's map: {config.method!r} has none")
     obs, info = env.reset(options={"episode_index": config.episode})

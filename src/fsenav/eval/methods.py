@@ -115,6 +115,7 @@ def make_agent(
     segmenter_spec: str,
     config: AgentConfig | None = None,
     checkpoint: Path | str | None = None,
+    world: str | None = None,
 ) -> Agent:
     """Build the agent of ``method`` with the segmenter named by ``segmenter_spec``.
 
@@ -123,6 +124,9 @@ def make_agent(
         segmenter_spec: ``gt``, ``learned``, a checkpoint or ``module:callable``.
         config: the agent's settings.
         checkpoint: policy checkpoint of a learned method (default: :data:`LEARNED`'s).
+        world: the episodes' world, whose committed segmenter ``learned`` means
+            (:func:`fsenav.perception.segmenter.default_checkpoint`; None: the default
+            world's).
 
     Raises:
         UnknownMethodError: the method is not known (the message lists the known ones).
@@ -136,7 +140,7 @@ def make_agent(
 
     learned = method in LEARNED
     selector = learned_selector(method, checkpoint) if learned else SELECTORS[method]()
-    return NavAgent(selector, load_segmenter(segmenter_spec), cfg)
+    return NavAgent(selector, load_segmenter(segmenter_spec, world=world), cfg)
 
 
 def needs_semantic_sensor(segmenter_spec: str) -> bool:

@@ -1,7 +1,8 @@
 """Which worlds a run's learned parts were trained in, beside the world of its episodes.
 
-No policy or segmenter is trained in every world (the homes world, the default, has none of
-its own): a learned method on a homes dataset runs the simple world's checkpoints. What
+No policy or segmenter is trained in every world (the homes world, the default, has a
+segmenter of its own but no policy): a learned method on a homes dataset runs the simple
+world's policy checkpoints. What
 ``fsenav eval`` and ``fsenav demo`` print and write says so, so that a figure is never read as
 that of a model trained on the houses it was measured on.
 """
@@ -13,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from fsenav.eval.methods import LEARNED, trained_world
-from fsenav.perception.segmenter import DEFAULT_CHECKPOINT, DEFAULT_CHECKPOINT_WORLD
+from fsenav.perception.segmenter import checkpoint_world, resolve_spec
 from fsenav.sim.houses import canonical_world
 
 
@@ -87,14 +88,13 @@ class Provenance:
         return f"{sentence[:1].upper()}{sentence[1:]}."
 
 
-def segmenter_part(seg: str) -> TrainedPart | None:
-    """The learned segmenter named by a ``--seg`` spec; None for ground truth."""
+def segmenter_part(seg: str, episodes_world: str | None = None) -> TrainedPart | None:
+    """The learned segmenter a ``--seg`` spec runs on episodes of ``episodes_world`` (None:
+    not generated here): ``learned`` is that world's committed one; None for ground truth."""
     if seg == "gt":
         return None
-    if seg == "learned":
-        return TrainedPart(str(DEFAULT_CHECKPOINT), DEFAULT_CHECKPOINT_WORLD)
-    committed = seg.endswith(".pt") and Path(seg).resolve() == DEFAULT_CHECKPOINT
-    return TrainedPart(seg, DEFAULT_CHECKPOINT_WORLD if committed else None)
+    spec = resolve_spec(seg, episodes_world)
+    return TrainedPart(spec, checkpoint_world(spec) if spec.endswith(".pt") else None)
 
 
 def run_provenance(
@@ -113,6 +113,6 @@ def run_provenance(
     policy = None
     if method in LEARNED and checkpoint is not None:
         policy = TrainedPart(str(checkpoint), trained_world(checkpoint))
-    segmenter = segmenter_part(seg) if method != "random-walk" else None
+    segmenter = segmenter_part(seg, episodes_world) if method != "random-walk" else None
     world = canonical_world(episodes_world) if episodes_world is not None else None
     return Provenance(world, policy, segmenter)

@@ -225,7 +225,8 @@ def _init_worker(config: EvalConfig, dataset_dir: str, split: str) -> None:
     )
     _WORKER["env"] = ObjectNavEnv.from_dataset(dataset_dir, split, env_cfg)
     agent_cfg = replace(config.agent, camera=config.camera)
-    _WORKER["agent"] = make_agent(config.method, config.seg, agent_cfg, config.checkpoint)
+    world = dataset_world(Path(dataset_dir), split)
+    _WORKER["agent"] = make_agent(config.method, config.seg, agent_cfg, config.checkpoint, world)
     _WORKER["config"] = config
 
 

@@ -13,10 +13,11 @@ Implementations, chosen by :func:`load_segmenter` from one spec string:
 
 * ``"gt"``: :class:`GroundTruthSegmenter`, one-hot of ``observations["semantic"]`` (the paper's
   ablation "with ground-truth segmentation").
-* ``"learned"``: :class:`LearnedSegmenter` with the committed checkpoint
-  :data:`DEFAULT_CHECKPOINT`, a RedNet-style RGB-D network (:mod:`fsenav.perception.rednet`);
-  softmax scores, those below ``confidence_threshold`` set to 0. A path to a ``.pt`` file
-  made by ``fsenav seg train`` works too.
+* ``"learned"``: :class:`LearnedSegmenter` with the committed checkpoint trained in the
+  episodes' world (:func:`default_checkpoint`; :data:`CHECKPOINTS`), a RedNet-style RGB-D
+  network (:mod:`fsenav.perception.rednet`); softmax scores, those below
+  ``confidence_threshold`` set to 0. A path to a ``.pt`` file made by ``fsenav seg train``
+  works too.
 * ``"package.module:name"``: a user-supplied segmenter. ``name`` is looked up in the imported
   module and may be
 
@@ -53,16 +54,49 @@ from fsenav.core.errors import FsenavError
 from fsenav.core.habitat import MAX_DEPTH_M, MIN_DEPTH_M
 from fsenav.io.tensor_files import UnreadableTensorFileError, load_tensors
 from fsenav.perception.rednet import RedNet, RedNetConfig
+from fsenav.sim.houses import DEFAULT_WORLD, canonical_world
 
 ScoreArray = NDArray[np.float32]
 
-DEFAULT_CHECKPOINT: Path = Path(__file__).resolve().parent / "weights" / "rednet_cpu.pt"
-"""The committed checkpoint that ``load_segmenter("learned")`` uses."""
+WEIGHTS_DIR: Path = Path(__file__).resolve().parent / "weights"
+"""Where the committed segmenter checkpoints live (``weights/README.md`` says how each was made)."""
 
-DEFAULT_CHECKPOINT_WORLD: str = "simple"
-"""The world (:data:`fsenav.sim.houses.WORLDS`) whose houses :data:`DEFAULT_CHECKPOINT` was
-trained on (``weights/README.md``): on another world's houses it segments objects it was not
-trained to see, which a run's results must say."""
+CHECKPOINTS: dict[str, Path] = {
+    "homes": WEIGHTS_DIR / "rednet_homes.pt",
+    "simple": WEIGHTS_DIR / "rednet_cpu.pt",
+}
+"""The committed checkpoints by the world (:data:`fsenav.sim.houses.WORLDS`) whose houses they
+were trained on. A network sees only the furniture, materials and look-alikes of its own
+world's generator well (the simple world's calls 40% of the homes world's chair pixels couch),
+so ``--seg learned`` takes the one of the episodes' world."""
+
+FALLBACK_WORLD: str = "simple"
+"""The world whose checkpoint runs on worlds with none of their own (``large`` and ``zoned``
+draw the simple world's furniture and materials)."""
+
+DEFAULT_CHECKPOINT: Path = CHECKPOINTS[DEFAULT_WORLD]
+"""The checkpoint ``load_segmenter("learned")`` uses where no world is named: the default
+world's (what a robot in a real home or Habitat's scans get)."""
+
+
+def default_checkpoint(world: str | None = None) -> Path:
+    """The committed checkpoint for episodes of ``world`` (None: :data:`DEFAULT_WORLD`): its
+    own if there is one, else :data:`FALLBACK_WORLD`'s."""
+    name = canonical_world(world) if world is not None else DEFAULT_WORLD
+    return CHECKPOINTS.get(name, CHECKPOINTS[FALLBACK_WORLD])
+
+
+def checkpoint_world(checkpoint: str | Path) -> str | None:
+    """The world a committed checkpoint was trained in; None for any other file."""
+    path = Path(checkpoint).resolve()
+    return next((w for w, p in CHECKPOINTS.items() if p.resolve() == path), None)
+
+
+def resolve_spec(spec: str, world: str | None) -> str:
+    """``spec`` with ``learned`` replaced by the path of :func:`default_checkpoint` of
+    ``world``, so that what a run records names the network that ran."""
+    return str(default_checkpoint(world)) if spec == "learned" else spec
+
 
 CHECKPOINT_FORMAT = "fsenav-rednet-1"
 MIN_FRAME_PX = 16
@@ -465,17 +499,22 @@ def _user_segmenter(spec: str) -> Segmenter:
 
 
 def load_segmenter(
-    spec: str, *, confidence_threshold: float = 0.5, device: str | torch.device = "cpu"
+    spec: str,
+    *,
+    confidence_threshold: float = 0.5,
+    device: str | torch.device = "cpu",
+    world: str | None = None,
 ) -> Segmenter:
     """A segmenter by name: ``gt``, ``learned``, a checkpoint path, or ``module:callable``.
 
     See the module docstring for what each spec means. ``confidence_threshold`` and
-    ``device`` apply to learned segmenters only.
+    ``device`` apply to learned segmenters only; ``world`` picks the committed checkpoint of
+    ``learned`` (:func:`default_checkpoint`).
     """
     if spec == "gt":
         return GroundTruthSegmenter()
     if spec == "learned":
-        return LearnedSegmenter(DEFAULT_CHECKPOINT, confidence_threshold, device)
+        return LearnedSegmenter(default_checkpoint(world), confidence_threshold, device)
     if spec.endswith(".pt"):
         return LearnedSegmenter(spec, confidence_threshold, device)
     if ":" in spec:
