@@ -856,8 +856,7 @@ class NavAgent:
         )
         inner = box.intersection(judged)
         if inner is not None:
-            rows = slice(inner.i0 - i0, inner.i1 - i0)
-            maps.stairs[inner.slices] = labels[rows, inner.j0 - j0 : inner.j1 - j0]
+            maps.stairs[inner.slices] = labels[inner.shifted(-i0, -j0).slices]
         maps.stairs[judged.slices][furniture] = 0  # a bed seen whole: no stair label anywhere
 
     @staticmethod
@@ -1060,8 +1059,7 @@ class NavAgent:
         seen = seen_box(window_m)
         if seen is None:
             return labels
-        i0, j0 = self.mapper.local_offset_ij
-        grid = CellBox(i0 + seen.i0, j0 + seen.j0, i0 + seen.i1, j0 + seen.j1)
+        grid = seen.shifted(*self.mapper.local_offset_ij)
         crop_m = window_m[seen.slices]
         labels[seen.slices], _ = stairs_and_furniture(
             crop_m - rise_m,

@@ -222,6 +222,15 @@ def test_boxes_intersect_in_the_cells_they_share() -> None:
     assert box.intersection(CellBox(0, 10, 3, 12)) is None
 
 
+def test_a_shifted_box_cuts_the_same_cells_out_of_a_crop() -> None:
+    """A box moved into a crop's frame cuts from the crop the cells it cuts from the grid."""
+    grid = np.arange(200).reshape(10, 20)
+    crop_box, box = CellBox(3, 4, 9, 15), CellBox(5, 6, 8, 10)
+    crop = grid[crop_box.slices]
+    np.testing.assert_array_equal(crop[box.shifted(-3, -4).slices], grid[box.slices])
+    assert box.shifted(-3, -4).shifted(3, 4) == box
+
+
 def test_points_under_another_camera_are_those_of_its_frame_bit_for_bit() -> None:
     """A frame's points at 0.88 m re-heighted to 1.3 m, the pixels of a removed block left
     out, are exactly (every field, every bit) the points of the frame with that block's

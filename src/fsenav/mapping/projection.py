@@ -91,6 +91,11 @@ class CellBox:
         """Row and column slices that cut this box out of a full-grid array."""
         return slice(self.i0, self.i1), slice(self.j0, self.j1)
 
+    def shifted(self, di: int, dj: int) -> CellBox:
+        """This box moved by ``(di, dj)`` cells: from a crop's frame into the grid's
+        (``crop.i0, crop.j0``) or back (their negatives)."""
+        return CellBox(self.i0 + di, self.j0 + dj, self.i1 + di, self.j1 + dj)
+
     def grown(self, cells: int, shape: tuple[int, int]) -> CellBox:
         """This box widened by ``cells`` on every side, within a grid of ``shape``."""
         return CellBox(
