@@ -142,8 +142,8 @@ def test_close_views_stand_half_a_metre_to_one_and_a_half_from_the_object() -> N
 
 def test_worlds_are_taken_in_turn_and_checked() -> None:
     """worlds=(simple, zoned): the split's 1st and 3rd houses are simple, the 2nd zoned; an
-    unknown world or too many fractions are DatasetErrors; the default leaves meta.json as
-    it was (older folders resume)."""
+    unknown world or too many fractions are DatasetErrors; meta.json always names the worlds
+    (the default is the homes world, as in every other command)."""
     from fsenav.perception.seg_dataset import _meta, house_world, split_house_seeds
     from fsenav.sim.houses import WORLDS
 
@@ -154,10 +154,31 @@ def test_worlds_are_taken_in_turn_and_checked() -> None:
         WORLDS["zoned"],
         WORLDS["simple"],
     ]
-    assert "worlds" not in _meta(SegDatasetConfig())["config"]
+    assert SegDatasetConfig().worlds == ("homes",)
+    assert _meta(SegDatasetConfig())["config"]["worlds"] == ["homes"]
     assert "close_fraction" not in _meta(SegDatasetConfig())["config"]
     assert _meta(config)["config"]["worlds"] == ["simple", "zoned"]
     with pytest.raises(DatasetError, match="unknown world 'mars'"):
         SegDatasetConfig(worlds=("mars",))
     with pytest.raises(DatasetError, match="sum to <= 1"):
         SegDatasetConfig(walk_fraction=0.4, object_fraction=0.3, close_fraction=0.4)
+
+
+def test_a_folder_made_before_worlds_was_a_setting_is_a_simple_world_folder(
+    tmp_path: Path,
+) -> None:
+    """A meta.json without ``worlds`` (older simple-world folders) resumes with
+    ``worlds=("simple",)``, not with the homes default, and reads back as simple."""
+    import json
+
+    from fsenav.perception.seg_dataset import _meta, read_meta
+
+    simple = SegDatasetConfig(num_houses=2, frames_per_house=4, worlds=("simple",))
+    legacy = _meta(simple)
+    del legacy["config"]["worlds"]
+    (tmp_path / "meta.json").write_text(json.dumps(legacy))
+    write_meta(tmp_path, simple)
+    assert read_meta(tmp_path)["config"]["worlds"] == ["simple"]
+    with pytest.raises(DatasetError, match="other settings"):
+        write_meta(tmp_path, SegDatasetConfig(num_houses=2, frames_per_house=4))
+    assert json.loads((tmp_path / "meta.json").read_text()) == legacy

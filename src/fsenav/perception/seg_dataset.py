@@ -49,7 +49,7 @@ from fsenav.core.habitat import CAMERA_HEIGHT_M, HFOV_DEG
 from fsenav.core.observations import CameraConfig
 from fsenav.io.atomic import atomic_path, write_json_atomic
 from fsenav.sim.episodes import scene_seeds
-from fsenav.sim.houses import WORLDS, HouseConfig, generate_house
+from fsenav.sim.houses import DEFAULT_WORLD, WORLDS, HouseConfig, generate_house
 from fsenav.sim.navigability import NavGrid, NavGridConfig
 from fsenav.sim.renderer import Renderer, RendererConfig
 
@@ -97,9 +97,11 @@ class SegDatasetConfig:
     """Share of frames looking at a random object from 0.5-1.5 m (:data:`CLOSE_VIEW_RANGE_M`):
     the range from which the agent confirms a goal before STOP, where an object fills much of
     the frame and look-alike furniture is seen in detail (0 keeps older datasets' poses)."""
-    worlds: tuple[str, ...] = ("simple",)
+    worlds: tuple[str, ...] = (DEFAULT_WORLD,)
     """House generators (:data:`fsenav.sim.houses.WORLDS`) taken in turn: the split's k-th house
-    is built by ``worlds[k % len(worlds)]``, so one dataset can mix the worlds' layouts."""
+    is built by ``worlds[k % len(worlds)]``, so one dataset can mix the worlds' layouts. The
+    default world, as in every other command; a folder whose ``meta.json`` names no worlds
+    was made before the setting existed, in :data:`LEGACY_WORLDS`."""
     seed: int = 0
     """Seeds the poses (each house gets its own stream from this and its house seed)."""
 
@@ -368,23 +370,34 @@ def read_shard(path: Path) -> FrameBatch:
 
 
 def _meta(config: SegDatasetConfig) -> dict[str, Any]:
-    """The folder's settings; fields added later appear only where they differ from their
-    default, so older folders still resume under the settings they were made with."""
+    """The folder's settings. ``close_fraction`` (added later) appears only where it is not 0,
+    so older folders still resume under the settings they were made with; ``worlds`` always
+    appears (its default changed, see :func:`_with_legacy_fields`)."""
     settings = asdict(config)
-    defaults = SegDatasetConfig()
-    for name in ("close_fraction", "worlds"):
-        if getattr(config, name) == getattr(defaults, name):
-            del settings[name]
-        elif name == "worlds":
-            settings[name] = list(config.worlds)
+    if config.close_fraction == 0.0:
+        del settings["close_fraction"]
+    settings["worlds"] = list(config.worlds)
     return {"format": DATASET_FORMAT, "categories": list(CATEGORIES), "config": settings}
+
+
+LEGACY_WORLDS: tuple[str, ...] = ("simple",)
+"""The world of a dataset folder whose ``meta.json`` names none: before ``worlds`` was a
+setting every dataset was rendered in the simple world, and until the default changed to
+:data:`fsenav.sim.houses.DEFAULT_WORLD` a simple-world folder's meta left it out."""
+
+
+def _with_legacy_fields(meta: dict[str, Any]) -> dict[str, Any]:
+    """``meta`` with a missing ``worlds`` filled in as :data:`LEGACY_WORLDS`."""
+    config = dict(meta.get("config") or {})
+    config.setdefault("worlds", list(LEGACY_WORLDS))
+    return {**meta, "config": config}
 
 
 def write_meta(out_dir: Path, config: SegDatasetConfig) -> None:
     """Write ``meta.json``, or check that an existing one has the same settings."""
     path = out_dir / "meta.json"
     if path.exists():
-        old = json.loads(path.read_text())
+        old = _with_legacy_fields(json.loads(path.read_text()))
         if old != _meta(config):
             raise DatasetError(
                 f"{out_dir} holds a dataset made with other settings ({old.get('config')}); "
@@ -395,7 +408,8 @@ def write_meta(out_dir: Path, config: SegDatasetConfig) -> None:
 
 
 def read_meta(data_dir: Path) -> dict[str, Any]:
-    """The ``meta.json`` of a dataset folder, checked for format and category list."""
+    """The ``meta.json`` of a dataset folder, checked for format and category list (a missing
+    ``worlds`` filled in as :data:`LEGACY_WORLDS`)."""
     path = Path(data_dir) / "meta.json"
     if not path.is_file():
         raise DatasetError(f"{data_dir} is not a segmentation dataset (no meta.json)")
@@ -407,7 +421,7 @@ def read_meta(data_dir: Path) -> dict[str, Any]:
             f"{data_dir} was labelled with categories [{', '.join(meta.get('categories', []))}] "
             f"but fsenav uses [{', '.join(CATEGORIES)}]"
         )
-    return meta
+    return _with_legacy_fields(meta)
 
 
 def write_dataset(config: SegDatasetConfig, out_dir: str | Path, progress: bool = True) -> Path:
