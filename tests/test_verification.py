@@ -56,31 +56,38 @@ def _wall_component() -> np.ndarray:
     return mask
 
 
-def _evidence(depth_m: np.ndarray, scores: np.ndarray) -> ViewEvidence:
+def _evidence(depth_m: np.ndarray, scores: np.ndarray, score: float = 0.8) -> ViewEvidence:
     return view_evidence(
         depth_m, scores, Pose2D(0.0, 0.0, 0.0), INTRINSICS, GRID, _wall_component(),
-        score_threshold=0.8, camera_height_m=0.88, max_depth_m=5.0, vision_range_m=3.2,
+        score_threshold=score, camera_height_m=0.88, max_depth_m=5.0, vision_range_m=3.2,
         min_height_m=0.1,
     )  # fmt: skip
 
 
 def _frame() -> tuple[np.ndarray, np.ndarray]:
     """Depth 1.02 m on rows 0-3, columns 4-11 (32 pixels on the object, all above the camera),
-    no return elsewhere; goal scores 0.5 there, 1.0 on the left half (16 pixels) and on a row
-    without depth."""
+    no return elsewhere; goal scores 0.5 there, at least 0.85 on the left half (16 pixels: 0.85
+    on column 4, 0.93 on column 5, 1.0 on columns 6-7) and 1.0 on a row without depth."""
     depth = np.zeros((12, 16), np.float32)
     depth[0:4, 4:12] = 1.02
     scores = np.zeros((12, 16), np.float32)
     scores[0:4, 4:12] = 0.5
     scores[0:4, 4:8] = 1.0
+    scores[0:4, 4] = 0.85
+    scores[0:4, 5] = 0.93
     scores[10, :] = 1.0
     return depth, scores
 
 
 def test_a_goal_scored_blob_over_the_component_is_counted_exactly() -> None:
     """Of the 32 pixels whose points fall on the component, the 16 scored >= 0.8 are goal
-    pixels; the goal-scored row without a depth return counts for nothing."""
-    assert _evidence(*_frame()) == ViewEvidence(component_pixels=32, goal_pixels=16)
+    pixels; the goal-scored row without a depth return counts for nothing. The score ladder
+    (0.8, 0.9, 0.95, 0.98, 0.99) counts 16, 12 (not column 4's 0.85), then 8 (columns 6-7);
+    a score threshold of 0.95 makes 8 of them goal pixels."""
+    assert _evidence(*_frame()) == ViewEvidence(
+        component_pixels=32, goal_pixels=16, goal_pixels_by_score=(16, 12, 8, 8, 8)
+    )
+    assert _evidence(*_frame(), score=0.95).goal_pixels == 8
 
 
 def test_goal_scores_off_the_component_do_not_count() -> None:
@@ -88,13 +95,13 @@ def test_goal_scores_off_the_component_do_not_count() -> None:
     component pixels, none goal-scored; and points below ``min_height_m`` are floor."""
     depth, scores = _frame()
     depth[0:4, 4:8] = 2.02
-    assert _evidence(depth, scores) == ViewEvidence(component_pixels=16, goal_pixels=0)
+    assert _evidence(depth, scores) == ViewEvidence(16, 0, (0, 0, 0, 0, 0))
     low = view_evidence(
         *_frame(), Pose2D(0.0, 0.0, 0.0), INTRINSICS, GRID, _wall_component(),
         score_threshold=0.8, camera_height_m=0.88, max_depth_m=5.0, vision_range_m=3.2,
         min_height_m=2.0,
     )  # fmt: skip
-    assert low == ViewEvidence(0, 0)
+    assert low == ViewEvidence(0, 0, (0, 0, 0, 0, 0))
 
 
 def test_the_rule_needs_both_the_count_and_the_share() -> None:
@@ -107,6 +114,8 @@ def test_the_rule_needs_both_the_count_and_the_share() -> None:
     assert not confirms(evidence, replace(rule, min_goal_share=0.51))
     assert not confirms(ViewEvidence(0, 0), VerifyConfig(min_goal_pixels=0, min_goal_share=0.0))
     assert ViewEvidence(32, 16) + ViewEvidence(8, 8) == ViewEvidence(40, 24)
+    assert ViewEvidence(0, 0) + ViewEvidence(8, 8, (8, 4)) == ViewEvidence(8, 8, (8, 4))
+    assert ViewEvidence(8, 8, (8, 4)) + ViewEvidence(2, 1, (1, 0)) == ViewEvidence(10, 9, (9, 4))
 
 
 def test_dilation_and_bearing() -> None:
@@ -185,8 +194,8 @@ def test_a_wrong_object_is_rejected_and_the_true_one_confirmed(env: ObjectNavEnv
     agent, actions, info = _episode(env, 0, ON, decoy=1)
     assert [v.confirmed for v in agent.state.verdicts] == [False, False, True]
     assert [v.evidence for v in agent.state.verdicts[:2]] == [
-        ViewEvidence(10764, 0),
-        ViewEvidence(4, 0),
+        ViewEvidence(10764, 0, (0, 0, 0, 0, 0)),
+        ViewEvidence(4, 0, (0, 0, 0, 0, 0)),
     ]
     assert actions.count(Action.STOP) == 1 and actions[-1] == Action.STOP
     assert (len(actions), info["success"]) == (67, 1.0)
@@ -201,7 +210,7 @@ def test_a_true_object_is_confirmed_in_two_views(env: ObjectNavEnv) -> None:
     agent, actions, info = _episode(env, EASY, ON)
     assert info["success"] == 1.0 and len(actions) == len(plain) + 2
     (verdict,) = agent.state.verdicts
-    assert verdict == Verdict(True, ViewEvidence(18602, 11402), views=2, steps=3)
+    assert verdict == Verdict(True, ViewEvidence(18602, 11402, (11402,) * 5), views=2, steps=3)
     assert agent.state.rejected_global is None
 
 
@@ -265,9 +274,13 @@ def test_the_verification_settings_reach_the_agent_and_the_summary(tmp_path: Pat
     assert agent["verify"]["enabled"] is True and agent["verify"]["min_goal_pixels"] == 7
     assert agent["camera"]["width_px"] == 160
     (record,) = [json.loads(line) for line in (tmp_path / "episodes.jsonl").open()]
-    assert set(record["verdicts"][0]) == {
-        "confirmed", "component_pixels", "goal_pixels", "views", "steps",
+    first = record["verdicts"][0]
+    assert set(first) == {
+        "confirmed", "component_pixels", "goal_pixels", "goal_pixels_by_score", "views", "steps",
     }  # fmt: skip
+    assert list(first["goal_pixels_by_score"]) == ["0.8", "0.9", "0.95", "0.98", "0.99"]
+    ladder = list(first["goal_pixels_by_score"].values())
+    assert ladder == sorted(ladder, reverse=True) and ladder[0] <= first["component_pixels"]
     sums = summary["verification"]
     assert sums["phases"] == len(record["verdicts"]) >= 1
     assert sums["confirmed"] + sums["rejected"] == sums["phases"]
@@ -286,3 +299,23 @@ def test_the_pixel_threshold_scales_with_the_frame_size() -> None:
     assert not confirms(ViewEvidence(100, 37), config, frame_pixels=40 * 30)
     assert not confirms(ViewEvidence(10000, 2399), config, frame_pixels=320 * 240)
     assert not confirms(ViewEvidence(1000, 79), replace(config, min_goal_pixels=0))
+
+
+def test_verification_settings_out_of_range_are_one_line_errors() -> None:
+    """A score threshold outside (0, 1], no view, a share above 1: VerifyConfigError naming the
+    setting; the flags reach it (``--verify-score-threshold``)."""
+    from fsenav.verification import VerifyConfigError
+
+    for bad, name in (
+        ({"score_threshold": 0.0}, "score_threshold"),
+        ({"score_threshold": 1.5}, "score_threshold"),
+        ({"views": 0}, "views"),
+        ({"min_goal_share": 1.2}, "min_goal_share"),
+        ({"max_steps": 0}, "max_steps"),
+    ):
+        with pytest.raises(VerifyConfigError, match=name):
+            VerifyConfig(**bad)
+    args = build_parser().parse_args(
+        ["eval", "--method", "frontier", "--out", "x", "--verify-score-threshold", "0.95"]
+    )
+    assert agent_config(args).verify.score_threshold == 0.95

@@ -1313,7 +1313,7 @@ class NavAgent:
             self._intrinsics,
             grid,
             phase.component,
-            mapper.category_score_threshold,
+            cfg.score_threshold,
             mapper.camera_height_m,
             mapper.max_depth_m,
             mapper.vision_range_m,

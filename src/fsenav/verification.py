@@ -10,8 +10,9 @@ looks at the component again: it turns to face the component's centroid and re-s
   as :func:`fsenav.mapping.projection.frame_points` projects them for the map) lies within the
   vision range, above the floor (``min_height_m``) and on a cell of the component dilated by
   ``dilate_cells``;
-* of those, the ones scored as the goal category at or above the mapper's score threshold
-  are the goal pixels;
+* of those, the ones scored as the goal category at or above ``score_threshold`` are the goal
+  pixels (a stricter score than the mapper's: a look-alike that the map holds as the goal
+  is scored lower, on average, than a true goal seen from close by);
 * confirmed iff goal pixels ``>= min_goal_pixels`` and goal pixels / counted pixels
   ``>= min_goal_share``.
 
@@ -19,6 +20,10 @@ A rejected component is marked on the agent's per-episode rejected mask and neve
 the object goal again; a phase that would take more than ``max_steps`` actions ends as a
 rejection. An agent fed per-cell evidence instead of frames (the map-level training env,
 :meth:`fsenav.agent.NavAgent.observe_projection`) has no pixels to look at and STOPs unverified.
+
+Each view also counts the component's pixels at every score of :data:`SCORE_LADDER`, so that
+a recording run (both thresholds 0) lets ``fsenav tune verify`` choose the score threshold
+as well as the two others without running the episodes again.
 
 The module sits below :mod:`fsenav.agent` (which runs the phase) and imports only the core and
 the mapper's projection.
@@ -33,9 +38,14 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from fsenav.core.errors import FsenavError
 from fsenav.core.geometry import CameraIntrinsics, Pose2D
 from fsenav.core.grid import GridSpec
 from fsenav.mapping.projection import frame_points
+
+
+class VerifyConfigError(FsenavError, ValueError):
+    """A verification setting out of its range (the message names it)."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +72,10 @@ class VerifyConfig:
     so that points at its border still count."""
     min_height_m: float = 0.1
     """Points lower than this above the floor are floor, not object, and are not counted."""
+    score_threshold: float = 0.8
+    """A counted pixel is a goal pixel when the segmenter scores it as the goal category at
+    or above this (the mapper's default :attr:`fsenav.mapping.semantic_map.MapperConfig.
+    category_score_threshold` is 0.8)."""
     min_goal_pixels: int = 600
     """Goal-scored pixels (pooled over the views) needed to confirm, stated at a 160x120
     processing resolution (the default: 640x480 frames, every 4th pixel) and scaled by the pixel
@@ -80,6 +94,27 @@ class VerifyConfig:
     """Actions the phase may take (turns and its STOP included); a phase that would need
     more rejects the component."""
 
+    def __post_init__(self) -> None:
+        checks = [
+            (self.max_distance_m > 0, "max_distance_m must be > 0"),
+            (self.views >= 1, "views must be >= 1"),
+            (0 < self.view_max_bearing_deg <= 180, "view_max_bearing_deg not in (0, 180]"),
+            (self.dilate_cells >= 0, "dilate_cells must be >= 0"),
+            (self.min_goal_pixels >= 0, "min_goal_pixels must be >= 0"),
+            (0.0 <= self.min_goal_share <= 1.0, "min_goal_share not in [0, 1]"),
+            (0.0 < self.score_threshold <= 1.0, "score_threshold not in (0, 1]"),
+            (self.max_steps >= 1, "max_steps must be >= 1"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise VerifyConfigError(f"VerifyConfig: {message}")
+
+
+SCORE_LADDER: tuple[float, ...] = (0.8, 0.9, 0.95, 0.98, 0.99)
+"""Scores at which every view also counts the component's goal pixels
+(:attr:`ViewEvidence.goal_pixels_by_score`): the candidates of ``fsenav tune verify``'s score
+threshold, from the mapper's default up."""
+
 
 @dataclass(frozen=True)
 class ViewEvidence:
@@ -88,14 +123,21 @@ class ViewEvidence:
     Attributes:
         component_pixels: pixels whose back-projected point falls on the dilated component.
         goal_pixels: those scored as the goal category at or above the score threshold.
+        goal_pixels_by_score: those scored at or above each score of :data:`SCORE_LADDER`
+            (empty where not counted).
     """
 
     component_pixels: int
     goal_pixels: int
+    goal_pixels_by_score: tuple[int, ...] = ()
 
     def __add__(self, other: ViewEvidence) -> ViewEvidence:
+        ladder = self.goal_pixels_by_score or (0,) * len(other.goal_pixels_by_score)
+        more = other.goal_pixels_by_score or (0,) * len(ladder)
         return ViewEvidence(
-            self.component_pixels + other.component_pixels, self.goal_pixels + other.goal_pixels
+            self.component_pixels + other.component_pixels,
+            self.goal_pixels + other.goal_pixels,
+            tuple(a + b for a, b in zip(ladder, more, strict=True)),
         )
 
 
@@ -164,7 +206,11 @@ def view_evidence(
     on = np.zeros(len(ij), bool)
     on[inside] = component[ij[inside, 0], ij[inside, 1]]
     scores = np.asarray(goal_scores).reshape(-1)[points.pixel[on]]
-    return ViewEvidence(int(on.sum()), int((scores >= score_threshold).sum()))
+    return ViewEvidence(
+        int(on.sum()),
+        int((scores >= score_threshold).sum()),
+        tuple(int((scores >= s).sum()) for s in SCORE_LADDER),
+    )
 
 
 REFERENCE_FRAME_PIXELS = 160 * 120

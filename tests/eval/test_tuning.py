@@ -12,12 +12,15 @@ from fsenav.cli import main
 from fsenav.eval.tuning import (
     GridPoint,
     TuningInputError,
+    best_per_score,
     best_point,
     check_recording_config,
     choose,
     grid_point,
     labelled_evidence,
     point_name,
+    recorded_score,
+    score_table,
     sweep,
     sweep_table,
 )
@@ -186,3 +189,70 @@ def test_tune_grid_sweeps_the_storey_rule_with_the_elevation_observation(
     assert summary["config"]["agent"]["floors"]["new_storey_after_steps"] == 40
     assert main([*args[:-5], "--set", "new-storey-after-steps=-3", "--out", str(tmp_path)]) != 0
     assert "bad value '-3'" in capsys.readouterr().err
+
+
+def _laddered(episode: str, outcome: str, component: int, ladder: dict[str, int]) -> dict[str, Any]:
+    record = _record(episode, outcome, [(True, component, ladder["0.8"])])
+    record["verdicts"][0]["goal_pixels_by_score"] = ladder
+    return record
+
+
+LADDERED = [
+    # true goals: most of their pixels stay goal at high scores
+    _laddered("t1", "success", 3000, {"0.8": 2000, "0.9": 1800, "0.95": 1600}),
+    _laddered("t2", "success", 2500, {"0.8": 900, "0.9": 800, "0.95": 700}),
+    # a look-alike seen as the goal by many pixels at 0.8, few above 0.9
+    _laddered("f1", "false_positive_stop", 2000, {"0.8": 1500, "0.9": 300, "0.95": 40}),
+]
+
+
+def test_the_score_axis_separates_a_confident_look_alike() -> None:
+    """At the recording's score (0.8) no pixel or share threshold rejects the look-alike
+    without losing a true goal (1500 goal pixels, share 0.75, against 900 and 0.36); counted
+    at 0.95 it keeps 40 pixels against the true goals' 700-1600, so the chosen triple counts
+    at a stricter score. A score no verdict recorded is refused."""
+    samples = labelled_evidence(LADDERED, score=0.8).samples
+    assert samples[0].goal_pixels_by_score == {0.8: 2000, 0.9: 1800, 0.95: 1600}
+    at_08 = choose(sweep(samples, [0, 100, 500, 1000], [0.0], [0.8]), min_true_kept=1.0)
+    assert (at_08.true_kept, at_08.false_accepted) == (2, 1)
+    scores = sweep(samples, [0, 100, 500, 1000], [0.0], [0.8, 0.9, 0.95])
+    chosen = choose(scores, min_true_kept=1.0)
+    assert (chosen.true_kept, chosen.false_accepted) == (2, 0)
+    # 0.9 separates at 500 pixels, 0.95 at 100 and 500: band scores 0.9, 0.95 -> lower median
+    assert (chosen.score_threshold, chosen.min_goal_pixels) == (0.9, 500)
+    per_score = best_per_score(scores, 1.0)
+    assert [(v, b.false_accepted if b else None) for v, b in per_score] == [
+        (0.8, 1),
+        (0.9, 0),
+        (0.95, 0),
+    ]
+    assert "| **0.9** | **500** |" in score_table(per_score, chosen)
+    with pytest.raises(TuningInputError, match=r"score 0.99 was not recorded"):
+        sweep(samples, [0], [0.0], [0.99])
+    # an older recording (no ladder) offers only the score it ran at
+    old = labelled_evidence(RECORDS, score=0.8).samples
+    assert all(s.goal_pixels_by_score == {0.8: s.goal_pixels} for s in old)
+
+
+def test_the_recorded_score_is_the_verification_setting_or_else_the_mappers() -> None:
+    assert recorded_score({"verify": {"score_threshold": 0.9}, "mapper": {}}) == 0.9
+    assert recorded_score({"verify": {}, "mapper": {"category_score_threshold": 0.7}}) == 0.7
+
+
+def test_tune_verify_cli_chooses_the_score_threshold_too(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = tmp_path / "rec"
+    run.mkdir()
+    agent = {"verify": {"enabled": True, "min_goal_pixels": 0, "min_goal_share": 0.0,
+                        "score_threshold": 0.8}}  # fmt: skip
+    (run / "summary.json").write_text(json.dumps({"config": {"agent": agent}}))
+    (run / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in LADDERED) + "\n")
+    args = ["tune", "verify", str(run), "--min-true-kept", "1", "--pixels", "0,100,500,1000"]
+    assert main([*args, "--shares", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "--verify-score-threshold 0.9 --verify-min-goal-pixels 500" in out
+    assert main([*args, "--scores", "0.8", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["chosen"]["score_threshold"] == 0.8
+    assert figures["chosen"]["false_accepted"] == 1

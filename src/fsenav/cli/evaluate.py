@@ -107,7 +107,8 @@ def agent_config(args: argparse.Namespace) -> AgentConfig:
     """The :class:`AgentConfig` that :func:`add_agent_arguments`'s flags describe.
 
     Raises:
-        MapperConfigError: an evidence setting out of its range (the message names it).
+        MapperConfigError, VerifyConfigError: an evidence or verification setting out of its
+            range (the message names it).
     """
     base = AgentConfig()
     verify = VerifyConfig(

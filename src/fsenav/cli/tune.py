@@ -65,6 +65,12 @@ def register(sub: SubParsers) -> None:
     verify.add_argument(
         "--shares", type=_float_list, help="candidate min goal shares, comma-separated"
     )
+    verify.add_argument(
+        "--scores",
+        type=_float_list,
+        help="candidate score thresholds, comma-separated (default: every score the runs "
+        "recorded goal pixels at)",
+    )
     verify.add_argument("--json", action="store_true", help="print the figures as JSON")
     verify.set_defaults(func=_verify)
 
@@ -132,26 +138,35 @@ def _verify(args: argparse.Namespace) -> int:
     from fsenav.eval.tuning import (
         PIXEL_GRID,
         SHARE_GRID,
+        best_per_score,
         check_recording_config,
         choose,
+        common_scores,
         evidence_ranges,
         labelled_evidence,
+        merge_evidence,
+        recorded_score,
+        score_table,
         sweep,
         sweep_table,
     )
 
     if not 0.0 <= args.min_true_kept <= 1.0:
         raise FsenavError(f"--min-true-kept must lie in [0, 1], got {args.min_true_kept}")
-    records: list[dict[str, Any]] = []
+    parts = []
     for run in args.runs:
-        summary = _read_summary(run)
-        check_recording_config(summary["config"]["agent"]["verify"], str(run))
-        records += read_done(run / EPISODES_FILE)
-    evidence = labelled_evidence(records)
+        agent = _read_summary(run)["config"]["agent"]
+        check_recording_config(agent["verify"], str(run))
+        parts.append(labelled_evidence(read_done(run / EPISODES_FILE), recorded_score(agent)))
+    evidence = merge_evidence(parts)
     if not evidence.samples:
         raise FsenavError("no episode of these runs ended in a verified STOP: nothing to tune on")
-    scores = sweep(evidence.samples, args.pixels or PIXEL_GRID, args.shares or SHARE_GRID)
+    score_grid = args.scores or common_scores(evidence.samples)
+    scores = sweep(
+        evidence.samples, args.pixels or PIXEL_GRID, args.shares or SHARE_GRID, score_grid
+    )
     chosen = choose(scores, args.min_true_kept)
+    per_score = best_per_score(scores, args.min_true_kept)
     figures = {
         "episodes": evidence.episodes,
         "samples": len(evidence.samples),
@@ -159,6 +174,10 @@ def _verify(args: argparse.Namespace) -> int:
         "ranges": evidence_ranges(evidence.samples),
         "min_true_kept": args.min_true_kept,
         "chosen": dataclasses.asdict(chosen),
+        "best_per_score": [
+            {"score_threshold": v, "best": None if b is None else dataclasses.asdict(b)}
+            for v, b in per_score
+        ],
         "grid": [dataclasses.asdict(s) for s in scores],
     }
     if args.json:
@@ -174,10 +193,16 @@ def _verify(args: argparse.Namespace) -> int:
         f"{false['goal_pixels_max']:g}, share {false['share_min']:.3f}-"
         f"{false['share_max']:.3f}); {evidence.unlabelled} rejected while recording\n"
     )
-    print("Each cell: true goals confirmed / false detections confirmed.\n")
+    print("The best pair at each score threshold (goal pixels counted at that score):\n")
+    print(score_table(per_score, chosen))
+    print(
+        f"At score {chosen.score_threshold:g}, each cell: true goals confirmed / false "
+        "detections confirmed.\n"
+    )
     print(sweep_table(scores, chosen))
     print(
         f"chosen (keeps >= {args.min_true_kept:.0%} of true goals, fewest false): "
+        f"--verify-score-threshold {chosen.score_threshold:g} "
         f"--verify-min-goal-pixels {chosen.min_goal_pixels} "
         f"--verify-min-goal-share {chosen.min_goal_share:g} "
         f"({chosen.true_kept}/{chosen.true_total} true kept, "

@@ -67,7 +67,7 @@ from fsenav.sim.env import EnvConfig, ObjectNavEnv
 from fsenav.sim.episodes import EpisodeFileError, load_split, read_manifest, split_dir
 from fsenav.sim.houses import UNNAMED_WORLD
 from fsenav.sim.noise import NoiseConfig, noise_preset
-from fsenav.verification import Verdict
+from fsenav.verification import SCORE_LADDER, Verdict
 from fsenav.viz.agent_view import EpisodeRecorder
 
 DEFAULT_DATASET_DIR = Path("data/objectnav-homes")
@@ -310,11 +310,15 @@ def floor_fields(episode: Any, floors: Sequence[int], end_floor: int) -> dict[st
 
 
 def verdict_fields(verdict: Verdict) -> dict[str, Any]:
-    """One verification before STOP as an ``episodes.jsonl`` entry (runs with ``--verify``)."""
+    """One verification before STOP as an ``episodes.jsonl`` entry (runs with ``--verify``);
+    ``goal_pixels_by_score`` maps each score of :data:`fsenav.verification.SCORE_LADDER` (as
+    text) to the goal pixels at it, for ``fsenav tune verify``."""
+    ladder = verdict.evidence.goal_pixels_by_score or (0,) * len(SCORE_LADDER)
     return {
         "confirmed": verdict.confirmed,
         "component_pixels": verdict.evidence.component_pixels,
         "goal_pixels": verdict.evidence.goal_pixels,
+        "goal_pixels_by_score": {f"{s:g}": n for s, n in zip(SCORE_LADDER, ladder, strict=True)},
         "views": verdict.views,
         "steps": verdict.steps,
     }

@@ -1,7 +1,8 @@
 """Choosing the verification thresholds on recorded evidence (``fsenav tune verify``).
 
 A verification phase (:mod:`fsenav.verification`) confirms a goal component when the views'
-pooled goal pixels and their share among the counted pixels reach two thresholds. Choosing the
+pooled goal pixels (those scored as the goal at or above a score threshold) and their share
+among the counted pixels reach two thresholds. Choosing the
 thresholds needs labelled evidence: what true goals and false detections look like to the rule.
 An evaluation run with verification on and both thresholds at 0 (``fsenav eval --verify
 --verify-min-goal-pixels 0 --verify-min-goal-share 0``) confirms every component it views, so
@@ -12,8 +13,11 @@ each episode that calls STOP ends on one recorded verdict, and the episode's out
 * ``false_positive_stop``: it was not.
 
 A verdict the recording run rejected (no view within the phase's step bound, or no counted
-pixel) has no label and is counted apart. :func:`sweep` then scores every pair of a grid of
-thresholds on those samples, and :func:`choose` picks one by the stated rule. The samples are
+pixel) has no label and is counted apart. :func:`sweep` then scores every triple of a grid of
+thresholds (score, pixels, share) on those samples, and :func:`choose` picks one by the stated
+rule. The score axis needs each verdict's goal pixels at several scores
+(:data:`fsenav.verification.SCORE_LADDER`, recorded since the score threshold became a setting);
+an older recording offers only the score it ran at. The samples are
 one verdict per episode (the first component it stopped at): a component that a threshold would
 reject ends no episode in the recording, so what the agent does after a rejection is not
 simulated here; the val run that follows measures that.
@@ -23,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from fsenav.core.errors import FsenavError
@@ -48,27 +52,34 @@ class EvidenceSample:
     """One labelled verdict: what the rule saw of a component, and whether it was a goal.
 
     Attributes:
-        goal_pixels: goal-scored pixels pooled over the views.
+        goal_pixels: goal-scored pixels pooled over the views (at the recording's score).
         component_pixels: pixels counted on the component.
         true_goal: the episode's STOP at this component was at a true goal.
         episode_id: the episode it comes from.
+        goal_pixels_by_score: score threshold -> goal pixels at it (the recording's own score
+            included).
     """
 
     goal_pixels: int
     component_pixels: int
     true_goal: bool
     episode_id: str
+    goal_pixels_by_score: Mapping[float, int] = field(default_factory=dict)
 
     @property
     def share(self) -> float:
         """Goal pixels over counted pixels (0 without counted pixels)."""
         return self.goal_pixels / self.component_pixels if self.component_pixels else 0.0
 
-    def passes(self, min_goal_pixels: int, min_goal_share: float) -> bool:
-        """The rule of :func:`fsenav.verification.confirms` at these thresholds."""
+    def passes(
+        self, min_goal_pixels: int, min_goal_share: float, score: float | None = None
+    ) -> bool:
+        """The rule of :func:`fsenav.verification.confirms` at these thresholds (goal pixels
+        counted at ``score``; None: at the recording's)."""
         if self.component_pixels == 0:
             return False
-        return self.goal_pixels >= min_goal_pixels and self.share >= min_goal_share
+        goal = self.goal_pixels if score is None else self.goal_pixels_by_score[score]
+        return goal >= min_goal_pixels and goal / self.component_pixels >= min_goal_share
 
 
 @dataclass(frozen=True)
@@ -108,12 +119,24 @@ def check_recording_config(verify: Mapping[str, Any], where: str) -> None:
         )
 
 
-def labelled_evidence(records: Sequence[Mapping[str, Any]]) -> RecordedEvidence:
+def recorded_score(agent: Mapping[str, Any]) -> float:
+    """The score threshold a run counted its goal pixels at, from the ``agent`` part of its
+    ``summary.json`` config (runs before it was a verification setting used the mapper's)."""
+    verify = agent.get("verify") or {}
+    if "score_threshold" in verify:
+        return float(verify["score_threshold"])
+    return float((agent.get("mapper") or {}).get("category_score_threshold", 0.8))
+
+
+def labelled_evidence(
+    records: Sequence[Mapping[str, Any]], score: float | None = None
+) -> RecordedEvidence:
     """The labelled samples of a recording run's ``episodes.jsonl`` records.
 
     An episode contributes its last verdict when it ended by STOP with that verdict confirmed;
     rejected verdicts are counted as unlabelled. An episode without verdicts (it never reached
-    a goal) contributes nothing.
+    a goal) contributes nothing. ``score`` is the run's own score threshold
+    (:func:`recorded_score`): its goal pixels join the verdict's ladder under it.
     """
     samples: list[EvidenceSample] = []
     unlabelled = 0
@@ -123,15 +146,38 @@ def labelled_evidence(records: Sequence[Mapping[str, Any]]) -> RecordedEvidence:
         if not verdicts or not verdicts[-1]["confirmed"] or not record.get("called_stop"):
             continue
         last = verdicts[-1]
+        ladder = {float(k): int(v) for k, v in (last.get("goal_pixels_by_score") or {}).items()}
+        if score is not None:
+            ladder[float(score)] = int(last["goal_pixels"])
         samples.append(
             EvidenceSample(
                 goal_pixels=int(last["goal_pixels"]),
                 component_pixels=int(last["component_pixels"]),
                 true_goal=record_outcome(record) in TRUE_GOAL_OUTCOMES,
                 episode_id=str(record["episode_id"]),
+                goal_pixels_by_score=ladder,
             )
         )
     return RecordedEvidence(tuple(samples), unlabelled, len(records))
+
+
+def merge_evidence(parts: Sequence[RecordedEvidence]) -> RecordedEvidence:
+    """Several runs' evidence as one."""
+    return RecordedEvidence(
+        tuple(s for p in parts for s in p.samples),
+        sum(p.unlabelled for p in parts),
+        sum(p.episodes for p in parts),
+    )
+
+
+def common_scores(samples: Sequence[EvidenceSample]) -> list[float]:
+    """The score thresholds every sample has goal pixels at, ascending."""
+    if not samples:
+        return []
+    common = set(samples[0].goal_pixels_by_score)
+    for sample in samples[1:]:
+        common &= set(sample.goal_pixels_by_score)
+    return sorted(common)
 
 
 @dataclass(frozen=True)
@@ -141,6 +187,7 @@ class ThresholdScore:
     Attributes:
         min_goal_pixels: the pixel threshold.
         min_goal_share: the share threshold.
+        score_threshold: the score goal pixels are counted at (None: the recording's).
         true_kept: true goals the pair confirms.
         false_accepted: false detections the pair confirms.
         true_total: true goals among the samples.
@@ -149,6 +196,7 @@ class ThresholdScore:
 
     min_goal_pixels: int
     min_goal_share: float
+    score_threshold: float | None
     true_kept: int
     false_accepted: int
     true_total: int
@@ -164,18 +212,37 @@ def sweep(
     samples: Sequence[EvidenceSample],
     pixel_grid: Sequence[int] = PIXEL_GRID,
     share_grid: Sequence[float] = SHARE_GRID,
+    score_grid: Sequence[float | None] = (None,),
 ) -> list[ThresholdScore]:
-    """Every pair of the grids scored on ``samples`` (pixels major, shares minor, ascending)."""
+    """Every triple of the grids scored on ``samples`` (scores major, then pixels, then shares,
+    ascending; a score of None counts at the recording's own score).
+
+    Raises:
+        TuningInputError: a score some sample has no goal pixels at.
+    """
+    available = common_scores(samples)
+    missing = [v for v in score_grid if v is not None and v not in available]
+    if missing:
+        raise TuningInputError(
+            f"score {missing[0]:g} was not recorded for every verdict; recorded: "
+            + (", ".join(f"{v:g}" for v in available) or "none")
+        )
     true_total = sum(s.true_goal for s in samples)
     false_total = len(samples) - true_total
     scores = []
-    for pixels in sorted(set(pixel_grid)):
-        for share in sorted(set(share_grid)):
-            passed = [s for s in samples if s.passes(pixels, share)]
-            kept = sum(s.true_goal for s in passed)
-            scores.append(
-                ThresholdScore(pixels, share, kept, len(passed) - kept, true_total, false_total)
-            )
+    ordered = [v for v in score_grid if v is None][:1] + sorted(
+        {v for v in score_grid if v is not None}
+    )
+    for score in ordered:
+        for pixels in sorted(set(pixel_grid)):
+            for share in sorted(set(share_grid)):
+                passed = [s for s in samples if s.passes(pixels, share, score)]
+                kept = sum(s.true_goal for s in passed)
+                scores.append(
+                    ThresholdScore(
+                        pixels, share, score, kept, len(passed) - kept, true_total, false_total
+                    )
+                )
     return scores
 
 
@@ -184,9 +251,10 @@ def choose(scores: Sequence[ThresholdScore], min_true_kept: float) -> ThresholdS
 
     Among the pairs that confirm at least ``min_true_kept`` of the true goals, the ones that
     confirm the fewest false detections; of those, the ones that keep the most true goals;
-    of those (a band of equally good pairs), the median pixel threshold, then the median share
-    threshold among the pairs at that pixel threshold, so that the choice sits inside the band
-    rather than on its edge next to a sample.
+    of those (a band of equally good triples), the median score threshold, then the median
+    pixel threshold among the triples at that score, then the median share threshold among
+    those at that pixel threshold, so that the choice sits inside the band rather than on its
+    edge next to a sample (lower medians).
 
     Raises:
         TuningInputError: no score, or no pair keeps ``min_true_kept`` of the true goals.
@@ -200,6 +268,9 @@ def choose(scores: Sequence[ThresholdScore], min_true_kept: float) -> ThresholdS
     best = [s for s in eligible if s.false_accepted == fewest]
     most = max(s.true_kept for s in best)
     band = [s for s in best if s.true_kept == most]
+    score_values = sorted({s.score_threshold for s in band}, key=_none_first)
+    score = score_values[(len(score_values) - 1) // 2]
+    band = [s for s in band if s.score_threshold == score]
     pixel_values = sorted({s.min_goal_pixels for s in band})
     pixels = pixel_values[(len(pixel_values) - 1) // 2]
     at_pixels = sorted((s for s in band if s.min_goal_pixels == pixels), key=_share)
@@ -210,9 +281,60 @@ def _share(score: ThresholdScore) -> float:
     return score.min_goal_share
 
 
+def _none_first(value: float | None) -> float:
+    return -1.0 if value is None else value
+
+
+def best_per_score(
+    scores: Sequence[ThresholdScore], min_true_kept: float
+) -> list[tuple[float | None, ThresholdScore | None]]:
+    """For each score threshold of ``scores``, the pair :func:`choose` picks at it (None where
+    no pair keeps ``min_true_kept``), ascending."""
+    out: list[tuple[float | None, ThresholdScore | None]] = []
+    for value in sorted({s.score_threshold for s in scores}, key=_none_first):
+        at = [s for s in scores if s.score_threshold == value]
+        try:
+            out.append((value, choose(at, min_true_kept)))
+        except TuningInputError:
+            out.append((value, None))
+    return out
+
+
+def score_table(
+    per_score: Sequence[tuple[float | None, ThresholdScore | None]],
+    chosen: ThresholdScore | None = None,
+) -> str:
+    """A Markdown table of :func:`best_per_score`: one row per score threshold, its best pair
+    and what it keeps and accepts (the chosen row in bold)."""
+    lines = [
+        "| min score | min goal pixels | min share | true kept | false accepted |",
+        "|---|---|---|---|---|",
+    ]
+    for value, best in per_score:
+        name = "recorded" if value is None else f"{value:g}"
+        if best is None:
+            lines.append(f"| {name} | | | none keeps enough | |")
+            continue
+        cells = [
+            name,
+            str(best.min_goal_pixels),
+            f"{best.min_goal_share:g}",
+            f"{best.true_kept}/{best.true_total}",
+            f"{best.false_accepted}/{best.false_total}",
+        ]
+        if best == chosen:
+            cells = [f"**{c}**" for c in cells]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def sweep_table(scores: Sequence[ThresholdScore], chosen: ThresholdScore | None = None) -> str:
-    """A Markdown grid: one row per pixel threshold, one column per share threshold, each cell
-    ``true kept / false accepted`` (the chosen pair in bold)."""
+    """A Markdown grid at one score threshold (the chosen one's, else the first): one row per
+    pixel threshold, one column per share threshold, each cell ``true kept / false accepted``
+    (the chosen pair in bold)."""
+    if scores:
+        at = chosen.score_threshold if chosen is not None else scores[0].score_threshold
+        scores = [s for s in scores if s.score_threshold == at]
     shares = sorted({s.min_goal_share for s in scores})
     pixels = sorted({s.min_goal_pixels for s in scores})
     by_pair = {(s.min_goal_pixels, s.min_goal_share): s for s in scores}
