@@ -76,20 +76,21 @@ class VerifyConfig:
     """A counted pixel is a goal pixel when the segmenter scores it as the goal category at
     or above this (the mapper's default :attr:`fsenav.mapping.semantic_map.MapperConfig.
     category_score_threshold` is 0.8)."""
-    min_goal_pixels: int = 600
+    min_goal_pixels: int = 800
     """Goal-scored pixels (pooled over the views) needed to confirm, stated at a 160x120
     processing resolution (the default: 640x480 frames, every 4th pixel) and scaled by the pixel
-    count of other sizes (:func:`confirms`). Chosen on the zoned tune split by ``fsenav tune
-    verify`` (RESULTS.md, "Verification before STOP"): 81 STOPs of frontier and FSE recorded
-    with both thresholds 0, of which 62 at true goals (all but two with 1,001 goal pixels or
-    more) and 19 at false detections (all but three with 171 or fewer: 522, 687 and 3,094);
-    600 pixels with a 0.08 share keeps 60 of the true goals and confirms one false detection."""
-    min_goal_share: float = 0.08
-    """Share of goal-scored pixels among the counted ones needed to confirm (same choice: the
-    true goals' shares reach down to 0.165 but for two, the false detections' lie at 0.015 or
-    less but for three (0.069, 0.124, 0.576);
-    a small object before a wall has a low share, as the wall's points fall on the dilated
-    component too)."""
+    count of other sizes (:func:`confirms`). Chosen on the homes tune split (20 houses x 6
+    episodes) by ``fsenav tune verify`` (RESULTS.md, "Verification before STOP"): 113 STOPs of
+    frontier with the homes segmenter recorded with both thresholds 0, of which 86 at true goals
+    and 27 at false detections; 800 pixels with a 0.03 share at score 0.8 keeps 85 of the true
+    goals and confirms 4 false detections (the earlier 600 and 0.08, chosen on the zoned tune
+    split, keep 85 and confirm 6 there; on the zoned recording both pairs keep 60 of 62 and
+    confirm 1 of 19)."""
+    min_goal_share: float = 0.03
+    """Share of goal-scored pixels among the counted ones needed to confirm (same choice; at
+    800 pixels every share from 0 to 0.12 sorts the homes recording alike, and 0.03 is the
+    lower middle of that band; a small object before a wall has a low share, as the wall's
+    points fall on the dilated component too)."""
     max_steps: int = 12
     """Actions the phase may take (turns and its STOP included); a phase that would need
     more rejects the component."""
