@@ -114,8 +114,12 @@ def test_the_rule_needs_both_the_count_and_the_share() -> None:
     assert not confirms(evidence, replace(rule, min_goal_share=0.51))
     assert not confirms(ViewEvidence(0, 0), VerifyConfig(min_goal_pixels=0, min_goal_share=0.0))
     assert ViewEvidence(32, 16) + ViewEvidence(8, 8) == ViewEvidence(40, 24)
-    assert ViewEvidence(0, 0) + ViewEvidence(8, 8, (8, 4)) == ViewEvidence(8, 8, (8, 4))
-    assert ViewEvidence(8, 8, (8, 4)) + ViewEvidence(2, 1, (1, 0)) == ViewEvidence(10, 9, (9, 4))
+    assert ViewEvidence(0, 0) + ViewEvidence(8, 8, (8, 4, 2, 1, 0)) == ViewEvidence(
+        8, 8, (8, 4, 2, 1, 0)
+    )
+    assert ViewEvidence(8, 8, (8, 4, 2, 1, 0)) + ViewEvidence(2, 1, (1, 0, 0, 0, 0)) == (
+        ViewEvidence(10, 9, (9, 4, 2, 1, 0))
+    )
 
 
 def test_dilation_and_bearing() -> None:

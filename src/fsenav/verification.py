@@ -11,8 +11,8 @@ looks at the component again: it turns to face the component's centroid and re-s
   vision range, above the floor (``min_height_m``) and on a cell of the component dilated by
   ``dilate_cells``;
 * of those, the ones scored as the goal category at or above ``score_threshold`` are the goal
-  pixels (a stricter score than the mapper's: a look-alike that the map holds as the goal
-  is scored lower, on average, than a true goal seen from close by);
+  pixels (a setting of its own, at the mapper's 0.8 by default: on the homes tune split no
+  stricter score separated true goals from false detections better);
 * confirmed iff goal pixels ``>= min_goal_pixels`` and goal pixels / counted pixels
   ``>= min_goal_share``.
 
@@ -124,21 +124,21 @@ class ViewEvidence:
     Attributes:
         component_pixels: pixels whose back-projected point falls on the dilated component.
         goal_pixels: those scored as the goal category at or above the score threshold.
-        goal_pixels_by_score: those scored at or above each score of :data:`SCORE_LADDER`
-            (empty where not counted).
+        goal_pixels_by_score: those scored at or above each score of :data:`SCORE_LADDER`.
     """
 
     component_pixels: int
     goal_pixels: int
-    goal_pixels_by_score: tuple[int, ...] = ()
+    goal_pixels_by_score: tuple[int, ...] = (0,) * len(SCORE_LADDER)
 
     def __add__(self, other: ViewEvidence) -> ViewEvidence:
-        ladder = self.goal_pixels_by_score or (0,) * len(other.goal_pixels_by_score)
-        more = other.goal_pixels_by_score or (0,) * len(ladder)
         return ViewEvidence(
             self.component_pixels + other.component_pixels,
             self.goal_pixels + other.goal_pixels,
-            tuple(a + b for a, b in zip(ladder, more, strict=True)),
+            tuple(
+                a + b
+                for a, b in zip(self.goal_pixels_by_score, other.goal_pixels_by_score, strict=True)
+            ),
         )
 
 

@@ -313,7 +313,7 @@ def verdict_fields(verdict: Verdict) -> dict[str, Any]:
     """One verification before STOP as an ``episodes.jsonl`` entry (runs with ``--verify``);
     ``goal_pixels_by_score`` maps each score of :data:`fsenav.verification.SCORE_LADDER` (as
     text) to the goal pixels at it, for ``fsenav tune verify``."""
-    ladder = verdict.evidence.goal_pixels_by_score or (0,) * len(SCORE_LADDER)
+    ladder = verdict.evidence.goal_pixels_by_score
     return {
         "confirmed": verdict.confirmed,
         "component_pixels": verdict.evidence.component_pixels,
